@@ -25,7 +25,7 @@ DEFENSE_UNUMS = (1, 2, 3, 4, 5, 6, 7, 8, 11, 9, 10)
 MAX_OFFENSE, MAX_DEFENSE = 10, 11
 
 OBS_MODES = ("high_level", "low_level", "pixels")
-ACTION_MODES = ("high_level", "mid_level", "low_level")
+ACTION_MODES = ("high_level", "mid_level", "low_level", "dash", "move_kick", "any")
 NPC_STYLES = ("agent2d", "handcoded", "random", "passive")
 
 
@@ -41,7 +41,8 @@ class EnvConfig:
     Team sizes follow the HFO launcher (``--offense-agents`` ...). ``obs``: 'high_level',
     'low_level' (HFO's feature sets, spec sections 2-3) or 'pixels'. ``actions``: 'high_level'
     (a discrete table, see ``action_set``), 'mid_level' or 'low_level' (parameterised; HFO's
-    client-side conversions). ``offense_team`` / ``defense_team``: the scripted players' style.
+    client-side conversions), 'dash' / 'move_kick' (continuous) or 'any' (HFO's whole vocabulary
+    as (action id, up to 3 parameters), as the HFO facade uses it). ``offense_team`` / ``defense_team``: the scripted players' style.
     """
 
     name: str = "custom"

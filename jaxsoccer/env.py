@@ -1,0 +1,182 @@
+"""``SoccerEnv``: HFO as a functional, jittable, vmappable JAX environment (gymnax 1.0 shape).
+
+    env, params = jaxsoccer.make("1v1")
+    obs, state = env.reset(key, params)
+    obs, state, reward, terminated, truncated, info = env.step(key, state, action, params)
+
+Controlled players are array-first: ``obs (A, dim)``, ``reward (A,)``, actions ``(A,)`` (discrete)
+or ``(A, k)`` / ``(types (A,), params (A, k))``; ``terminated`` (GOAL, CAPTURED_BY_DEFENSE,
+OUT_OF_BOUNDS) and ``truncated`` (OUT_OF_TIME) are scalars for the whole game. ``step``
+autoresets in the same step: the returned observation and state belong to the next trial, and
+``info["final_obs"]`` holds the observation of the terminal state (learners bootstrap from it,
+never from the reset observation). ``info`` has the same keys on every step:
+
+* ``status`` () int32 HFO status (IN_GAME 0, GOAL 1, CAPTURED_BY_DEFENSE 2, OUT_OF_BOUNDS 3,
+  OUT_OF_TIME 4); ``final_obs``; ``action_mask`` (A, n) legal actions in the returned state and
+  ``final_action_mask`` in the pre-reset state; ``last_action_ok`` (A,) success of the behaviour
+  just executed (HFO's last-action feature of the next observation);
+* ``reward_terms`` {name: (A,)}; ``episode_stats`` {length, goals (A,), passes (A,), assists (A,),
+  team_goals, last_touch (slot), goals_per_player (P,)} of the episode that just ended when done,
+  else of the running one.
+
+Timing versus HFO: HFO spends one dead frame after a terminal status and its ``step()`` runs three
+hidden NOOP cycles before the next trial's first observation; jaxsoccer resets within the step that
+ended the trial. Episode lengths therefore count the cycles of play only.
+
+Scripted players act inside ``step`` from the same state, so one step advances the whole game by
+one cycle.
+"""
+from __future__ import annotations
+
+import functools
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from jaxsoccer import actions as act
+from jaxsoccer import physics as ph
+from jaxsoccer import referee, rewards, spaces
+from jaxsoccer.params import EnvConfig, EnvParams
+from jaxsoccer.state import GOAL, IN_GAME, OUT_OF_TIME, EnvState
+
+
+class SoccerEnv:
+    """An HFO environment for one ``EnvConfig`` (static); parameters are passed to every call."""
+
+    def __init__(self, cfg: EnvConfig):
+        self.cfg = cfg
+        self.layout = cfg.layout()
+        self.num_agents = self.layout.num_agents
+        self.action_spec = act.make_spec(cfg, self.layout)
+        rewards.term_names(cfg.reward)  # validates the reward name
+
+    # ------------------------------------------------------------------------------ params
+    def default_params(self, **overrides) -> EnvParams:
+        """EnvParams with HFO's defaults; keyword overrides for EnvParams or PhysicsParams fields."""
+        phys_fields = {f for f in ph.PhysicsParams.__dataclass_fields__}
+        env_fields = {f for f in EnvParams.__dataclass_fields__}
+        phys = {k: v for k, v in overrides.items() if k in phys_fields}
+        envk = {k: v for k, v in overrides.items() if k in env_fields}
+        bad = set(overrides) - phys_fields - env_fields
+        if bad:
+            raise ValueError(f"unknown parameter(s) {', '.join(sorted(bad))}; EnvParams fields: {', '.join(sorted(env_fields - {'physics'}))}; or any PhysicsParams field")
+        p = envk.pop("physics", None) or ph.PhysicsParams()
+        p = p.replace(**phys)
+        if self.cfg.deterministic:
+            p = p.deterministic()
+        return EnvParams(physics=p, **envk)
+
+    # ------------------------------------------------------------------------------ spaces
+    def observation_space(self, params=None):
+        from jaxsoccer import features
+
+        if self.cfg.obs == "pixels":
+            from jaxsoccer import pixels
+
+            return pixels.observation_space(self.cfg, self.layout)
+        lo, hi = features.feature_bounds(self.cfg, self.layout)
+        A = self.num_agents
+        return spaces.Box(np.broadcast_to(lo, (A,) + lo.shape), np.broadcast_to(hi, (A,) + hi.shape), (A,) + lo.shape)
+
+    def action_space(self, params=None):
+        return self.action_spec.space()
+
+    @property
+    def action_names(self):
+        return self.action_spec.names()
+
+    # -------------------------------------------------------------------------------- core
+    def observe(self, state: EnvState):
+        """(A, dim) observations of the controlled agents in ``state``."""
+        if self.cfg.obs == "pixels":
+            from jaxsoccer import pixels
+
+            return pixels.observe(state, self.cfg, self.layout)
+        from jaxsoccer import features
+
+        return features.observe(state, self.cfg, self.layout)
+
+    def action_mask(self, state: EnvState):
+        return act.action_mask(self.action_spec, state.world, self.layout)
+
+    def reset(self, key, params: EnvParams):
+        """A new game: fresh world, first trial spawned; returns (obs, state)."""
+        state = referee.new_state(key, params, self.layout)
+        state = self._trial_start_memory(state)
+        return self.observe(state), state
+
+    def reset_to(self, state: EnvState):
+        """Restart from a given state (e.g. a saved or hand-built one): (obs, state)."""
+        return self.observe(state), state
+
+    def _trial_start_memory(self, state):
+        lay = self.layout
+        sides = [lay.side[s] for s in lay.agent_slots]
+        mem = rewards.memory_from(state.world, lay.agent_slots, sides, first_step=True)
+        ok = jnp.full((self.num_agents,), self.cfg.faithful_first_trial_last_action, bool) & (state.trials <= 1)
+        return state.replace(reward_mem=mem, last_action_ok=ok)
+
+    def step_env(self, key, state: EnvState, action, params: EnvParams):
+        """One cycle without reset: (obs, state, reward, terminated, truncated, info)."""
+        act.validate(self.action_spec, action)
+        k_npc, k_act, k_phys = jax.random.split(key, 3)
+        lay = self.layout
+        cmd_a, ok = act.agent_commands(self.action_spec, state, action, params, lay, k_act)
+        from jaxsoccer import npc
+
+        cmd_n, npc_mem = npc.npc_commands(state, params, lay, self.cfg.offense_team, self.cfg.defense_team, k_npc)
+        is_agent = jnp.asarray(lay.is_agent)
+        cmd = jax.tree.map(lambda a, n: jnp.where(is_agent, a, n), cmd_a, cmd_n)
+        world = ph.step(state.world, cmd, params.physics, k_phys, collision_iters=self.cfg.collision_iters, differentiable=self.cfg.differentiable)
+        status, new = referee.analyse(state, world, params, lay)
+        sides = [lay.side[s] for s in lay.agent_slots]
+        terms, mem = rewards.compute(self.cfg.reward, state.reward_mem, world, status, lay.agent_slots, sides)
+        new = new.replace(reward_mem=mem, last_action_ok=ok, npc_memory=npc_mem)
+        reward = sum(terms.values()) if terms else jnp.zeros((self.num_agents,), jnp.float32)
+        terminated = (status != IN_GAME) & (status != OUT_OF_TIME)
+        truncated = status == OUT_OF_TIME
+        obs = self.observe(new)
+        info = self._info(new, status, obs, terms, ok)
+        return obs, new, reward, terminated, truncated, info
+
+    def _info(self, state, status, final_obs, terms, ok):
+        lay = self.layout
+        slots = jnp.asarray(lay.agent_slots, jnp.int32)
+        st = state.stats
+        mask = self.action_mask(state)
+        side = jnp.asarray(lay.side)
+        return {
+            "status": status,
+            "final_obs": final_obs,
+            "action_mask": mask,
+            "final_action_mask": mask,
+            "last_action_ok": ok,
+            "reward_terms": terms,
+            "episode_stats": {
+                "length": st.length,
+                "goals": st.goals[slots] if self.num_agents else jnp.zeros((0,), jnp.int32),
+                "passes": st.passes[slots] if self.num_agents else jnp.zeros((0,), jnp.int32),
+                "assists": st.assists[slots] if self.num_agents else jnp.zeros((0,), jnp.int32),
+                "team_goals": jnp.sum(jnp.where(side > 0, st.goals, 0)),
+                "last_touch": st.last_touch,
+                "goals_per_player": st.goals,
+            },
+        }
+
+    def step(self, key, state: EnvState, action, params: EnvParams):
+        """One cycle with same-step autoreset (see the module docstring)."""
+        k_step, k_reset = jax.random.split(key)
+        obs, new, reward, terminated, truncated, info = self.step_env(k_step, state, action, params)
+        done = terminated | truncated
+        fresh = referee.start_trial(k_reset, new, params, self.layout)
+        fresh = self._trial_start_memory(fresh)
+        nxt = jax.tree.map(lambda a, b: jnp.where(done, a, b), fresh, new)
+        obs_n = self.observe(nxt)
+        obs_out = jnp.where(done, obs_n, obs)
+        info = dict(info)
+        info["action_mask"] = jnp.where(done, self.action_mask(nxt), info["final_action_mask"])
+        return obs_out, nxt, reward, terminated, truncated, info
+
+    def __repr__(self):
+        return f"SoccerEnv({self.cfg.name}: {self.cfg.offense_agents}+{self.cfg.offense_npcs} offense v {self.cfg.defense_agents}+{self.cfg.defense_npcs} defense, obs={self.cfg.obs}, actions={self.cfg.actions})"
