@@ -75,9 +75,8 @@ class SoccerEnv:
             from jaxsoccer import pixels
 
             return pixels.observation_space(self.cfg, self.layout)
-        lo, hi = features.feature_bounds(self.cfg, self.layout)
-        A = self.num_agents
-        return spaces.Box(np.broadcast_to(lo, (A,) + lo.shape), np.broadcast_to(hi, (A,) + hi.shape), (A,) + lo.shape)
+        lo, hi = features.feature_bounds(self.cfg, self.layout)  # (A, dim) each
+        return spaces.Box(lo, hi, lo.shape)
 
     def action_space(self, params=None):
         return self.action_spec.space()

@@ -6,6 +6,8 @@ The defense sees everything in its own frame, rotated by 180 degrees (``to_team_
 """
 from __future__ import annotations
 
+import math
+
 import jax.numpy as jnp
 
 PITCH_LENGTH = 105.0
@@ -22,8 +24,9 @@ GOAL_AREA_LENGTH = 5.5
 GOAL_AREA_HALF_WIDTH = 9.16
 PENALTY_SPOT_DIST = 11.0
 CENTER_CIRCLE_R = 9.15
-# HFO's distance normaliser: the diagonal of the half pitch, sqrt(52.5^2 + 68^2).
-MAX_HFO_DIST = 85.90553
+# HFO's distance normaliser: the diagonal of the half pitch, sqrt(52.5^2 + 68^2) = 85.90838 m (the
+# spec's table rounds it to 85.9055; the recorded feature vectors match the exact value).
+MAX_HFO_DIST = math.hypot(HALF_LENGTH, 2 * HALF_WIDTH)
 # HFO area (ball centre): 0 <= x <= 52.5, |y| <= 34.
 HFO_AREA_X = (0.0, HALF_LENGTH)
 
