@@ -1,0 +1,98 @@
+"""Shared pieces of the learners: epsilon schedules, legal-action masking, Polyak/hard target
+updates, frame stacks, Huber loss and the Wilson score interval used in evaluation reports."""
+from __future__ import annotations
+
+import math
+
+import jax
+import jax.numpy as jnp
+
+SCHEDULES = ("linear", "step", "constant", "none")
+STATUS_NAMES = ("IN_GAME", "GOAL", "CAPTURED_BY_DEFENSE", "OUT_OF_BOUNDS", "OUT_OF_TIME")
+NUM_STATUS = len(STATUS_NAMES)
+GOAL = 1
+
+
+def epsilon_schedule(kind: str, start, end, steps, t):
+    """Exploration rate at total env step ``t``.
+
+    ``linear``: ``start -> end`` linearly over ``steps`` env steps, then ``end``; ``step`` (seed
+    004's abrupt schedule): ``start`` before step ``steps``, ``end`` from it on; ``constant``:
+    ``start``; ``none``: 0. ``kind`` is static, the numbers may be traced.
+    """
+    t = jnp.asarray(t, jnp.float32)
+    start = jnp.asarray(start, jnp.float32)
+    end = jnp.asarray(end, jnp.float32)
+    steps = jnp.asarray(steps, jnp.float32)
+    if kind == "linear":
+        frac = jnp.clip(t / jnp.maximum(steps, 1.0), 0.0, 1.0)
+        return start + frac * (end - start)
+    if kind == "step":
+        return jnp.where(t < steps, start, end)
+    if kind == "constant":
+        return start + 0.0 * t
+    if kind == "none":
+        return 0.0 * t
+    raise ValueError(f"epsilon schedule {kind!r} unknown; allowed: {SCHEDULES}")
+
+
+def masked_argmax(q, mask=None):
+    """Argmax over the last axis restricted to ``mask`` (all-False rows fall back to plain argmax)."""
+    if mask is None:
+        return jnp.argmax(q, axis=-1).astype(jnp.int32)
+    any_legal = jnp.any(mask, axis=-1, keepdims=True)
+    m = jnp.where(any_legal, mask, True)
+    return jnp.argmax(jnp.where(m, q, -jnp.inf), axis=-1).astype(jnp.int32)
+
+
+def masked_max(q, mask=None):
+    """Max over the last axis restricted to ``mask`` (an all-False row gives 0, not -inf)."""
+    if mask is None:
+        return jnp.max(q, axis=-1)
+    any_legal = jnp.any(mask, axis=-1)
+    return jnp.where(any_legal, jnp.max(jnp.where(mask, q, -jnp.inf), axis=-1), 0.0)
+
+
+def random_legal(key, mask):
+    """A uniformly random legal action per row of ``mask`` (..., n) (uniform if none is legal)."""
+    any_legal = jnp.any(mask, axis=-1, keepdims=True)
+    m = jnp.where(any_legal, mask, True)
+    return jax.random.categorical(key, jnp.where(m, 0.0, -jnp.inf), axis=-1).astype(jnp.int32)
+
+
+def huber(x, delta):
+    """Huber loss with threshold ``delta`` (quadratic inside, linear outside)."""
+    a = jnp.abs(x)
+    return jnp.where(a <= delta, 0.5 * x * x, delta * (a - 0.5 * delta))
+
+
+def polyak(target, online, tau):
+    """``target <- (1 - tau) target + tau online`` leafwise."""
+    return jax.tree_util.tree_map(lambda t, o: (1.0 - tau) * t + tau * o, target, online)
+
+
+def tree_where(cond, a, b):
+    """Leafwise ``where(cond, a, b)`` with a scalar ``cond``."""
+    return jax.tree_util.tree_map(lambda x, y: jnp.where(cond, x, y), a, b)
+
+
+def stack_reset(obs, k: int):
+    """A frame stack ``(E, A, k, *obs)`` that starts from the reset observation ``(E, A, *obs)``
+    repeated k times."""
+    return jnp.repeat(obs[:, :, None], k, axis=2)
+
+
+def stack_push(stack, obs):
+    """Drop the oldest frame of ``stack (E, A, k, ...)`` and append ``obs (E, A, ...)`` as newest."""
+    return jnp.concatenate([stack[:, :, 1:], obs[:, :, None]], axis=2)
+
+
+def wilson_interval(successes: int, n: int, z: float = 1.959963984540054):
+    """Wilson score interval (lo, hi) for a binomial proportion; (0, 1) when n == 0."""
+    if n <= 0:
+        return 0.0, 1.0
+    p = successes / n
+    denom = 1.0 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    return max(0.0, centre - half), min(1.0, centre + half)

@@ -1,0 +1,499 @@
+"""The training loop as one compiled program: ``make_train(config) -> Trainer``.
+
+``trainer(key, hparams)`` (= ``trainer.train``) runs the whole budget: an outer ``lax.scan`` over
+log chunks, each an inner ``lax.scan`` over *iterations*; an iteration is ``train_every``
+vectorised env steps (``num_envs`` envs via ``vmap``) followed by ``gradient_steps`` updates.
+Per chunk it returns a small dict of scalars (goal rate, episode return and length, HFO status
+counts, loss, Q mean, epsilon, env steps, ...), so metric memory stays bounded.
+
+``trainer.init`` / ``trainer.chunk`` expose the same pieces so Python can drive the run chunk by
+chunk (progress bar, checkpoints, resume); ``trainer.batched(name)`` gives the jitted versions
+vmapped over ``(grid point, seed)``. The Trainer is cached per static config
+(:func:`make_train`), and jitted functions are cached per Trainer, so repeated calls (tests,
+chunks) never recompile. Everything is pure: one key in, identical results out.
+
+Multi-agent envs (A > 1): every controlled agent is its own transition stream through one shared
+network (parameter sharing); the replay stores per-agent transitions.
+"""
+from __future__ import annotations
+
+import functools
+import inspect
+import json
+import math
+import os
+from typing import Any, Callable, Dict, Optional
+
+import chex
+import jax
+import jax.numpy as jnp
+from flax import struct
+
+from jaxsoccer import config as C
+from jaxsoccer import registry, spaces
+from jaxsoccer.algos import buffer as B
+from jaxsoccer.algos import common, hparams as H
+from jaxsoccer.algos.ddpg import DDPG
+from jaxsoccer.algos.dqn import DQN
+
+
+@struct.dataclass
+class RunnerState:
+    env_state: Any  # (E, ...)
+    stack: jax.Array  # (E, A, k, *obs_shape) frame stacks of the current observations
+    mask: jax.Array  # (E, A, M) legal actions now (M = 1 placeholder when the env has none)
+    t: jax.Array  # (E,) int32 step of the current observation within its episode
+    ep_return: jax.Array  # (E, A) float32 running episode return
+    noise: jax.Array  # (E, A, noise_dim) OU state (zeros otherwise)
+    learner: Any
+    buffer: B.ReplayBuffer
+    success: Optional[B.SuccessBuffer]
+    key: jax.Array
+    env_steps: jax.Array  # () int32 env steps taken (num_envs per vectorised step)
+
+
+OPT_LEVEL_ENV = "JAXSOCCER_XLA_OPT_LEVEL"
+
+
+def compiler_options() -> Dict[str, Any]:
+    """XLA options for the loop's jitted functions. ``JAXSOCCER_XLA_OPT_LEVEL=1`` (read when a
+    function is first jitted) lowers XLA's backend optimisation level: on CPU it cuts compile time
+    of the training loop about 2.5x with no measurable run-time loss on the probe MDPs (the test
+    suite uses it); unset = XLA's default."""
+    v = os.environ.get(OPT_LEVEL_ENV, "").strip()
+    if not v:
+        return {}
+    try:
+        level = int(v)
+    except ValueError:
+        raise ValueError(f"{OPT_LEVEL_ENV}={v!r}: expected an integer optimisation level (0-3)") from None
+    return {"xla_backend_optimization_level": level}
+
+
+def _get(d, name, default):
+    return d[name] if name in d else default
+
+
+class Trainer:
+    """Static description of one run (env, learner, loop sizes) and its pure functions."""
+
+    def __init__(self, cfg: C.Config):
+        self.cfg = cfg
+        a, t = cfg.algo, cfg.train
+        self.env, self.env_params = registry.make(cfg.env.scenario, **cfg.env.overrides_dict())
+        self.num_agents = int(self.env.num_agents)
+        self.E = t.num_envs
+        self.k = a.frame_stack
+        self.defense = cfg.env.is_defense
+        self.action_space = self.env.action_space(self.env_params)
+        self._probe_env()
+        clip = H.clipping_enabled(cfg)
+        if a.name == "dqn":
+            if not isinstance(self.action_space, spaces.Discrete):
+                raise ValueError(f"algo.name 'dqn' needs a discrete action space; scenario {cfg.env.scenario!r} has "
+                                 f"{self.action_space!r} (use algo.name: ddpg)")
+            self.learner = DQN(a, self.action_space.n, self.obs_shape, clip)
+        else:
+            self.learner = DDPG(a, self.action_space, self.obs_shape, clip)
+        # loop sizes
+        self.steps_per_iter = self.E * a.train_every
+        self.iters_per_chunk = max(1, math.ceil(t.chunk_env_steps / self.steps_per_iter))
+        self.chunk_env_steps = self.iters_per_chunk * self.steps_per_iter
+        self.num_chunks = max(1, math.ceil(t.total_env_steps / self.chunk_env_steps))
+        self.total_env_steps = self.num_chunks * self.chunk_env_steps
+        self.streams = self.E * self.num_agents
+        self.buffer_rows = B.num_rows(a.buffer_size, self.streams)
+        self.success_rows = B.num_rows(a.success_replay.capacity, self.E) if a.success_replay.enabled else 0
+        self._jit_cache = _JIT_CACHES.setdefault(static_key(cfg), {})
+
+    # -- env introspection ------------------------------------------------------------------------
+    def _probe_env(self):
+        key = jax.random.PRNGKey(0)
+        obs, st = jax.eval_shape(self.env.reset, key, self.env_params)
+        if obs.shape[0] != self.env.num_agents:
+            raise ValueError(f"env obs leading axis must be num_agents={self.env.num_agents}, got {obs.shape}")
+        self.obs_shape = tuple(obs.shape[1:])
+        act = jax.eval_shape(lambda k: self.action_space.sample(k), key)
+        out = jax.eval_shape(self.env.step, key, st, act, self.env_params)
+        info = out[5]
+        self.has_mask = "action_mask" in info
+        self.mask_dim = info["action_mask"].shape[-1] if self.has_mask else 1
+        self.reward_terms = tuple(sorted(_get(info, "reward_terms", {}).keys()))
+        try:
+            n_params = len(inspect.signature(self.env.action_mask).parameters) if self.has_mask else 0
+        except (TypeError, ValueError):
+            n_params = 1
+        self._mask_takes_params = n_params >= 2
+
+    def _initial_mask(self, env_state, env_params, n=None):
+        if not self.has_mask:
+            return jnp.ones((self.E if n is None else n, self.num_agents, 1), bool)
+        if self._mask_takes_params:
+            return jax.vmap(self.env.action_mask, in_axes=(0, None))(env_state, env_params)
+        return jax.vmap(self.env.action_mask)(env_state)
+
+    # -- hyperparameters ----------------------------------------------------------------------------
+    def default_hparams(self) -> H.HParams:
+        return H.from_config(self.cfg)
+
+    def grid(self):
+        """``(points, HParams stacked over the sweep grid)``."""
+        return H.grid(self.cfg)
+
+    # -- init -------------------------------------------------------------------------------------
+    def _example_row(self, lead):
+        a_shape = self.learner.stored_action
+        return B.Transition(
+            obs=jnp.zeros(lead + self.obs_shape, jnp.float32),
+            action=jnp.zeros(lead + a_shape.shape, a_shape.dtype),
+            reward=jnp.zeros(lead, jnp.float32),
+            next_obs=jnp.zeros(lead + self.obs_shape, jnp.float32),
+            terminated=jnp.zeros(lead, bool),
+            truncated=jnp.zeros(lead, bool),
+            next_mask=jnp.zeros(lead + (self.mask_dim,), bool),
+            t=jnp.zeros(lead, jnp.int32),
+        )
+
+    def init(self, key, hp: H.HParams, env_params=None) -> RunnerState:
+        """Fresh runner state for one seed: reset envs, init networks and empty replay."""
+        env_params = self.env_params if env_params is None else env_params
+        k_env, k_learn, k_run = jax.random.split(key, 3)
+        obs, env_state = jax.vmap(self.env.reset, in_axes=(0, None))(jax.random.split(k_env, self.E), env_params)
+        ls = self.learner.init(k_learn, hp)
+        buf = B.init(self._example_row((self.streams,)), self.buffer_rows)
+        suc = B.success_init(self._example_row((self.E, self.num_agents)), self.success_rows) \
+            if self.success_rows else None
+        return RunnerState(
+            env_state=env_state,
+            stack=common.stack_reset(obs.astype(jnp.float32), self.k),
+            mask=self._initial_mask(env_state, env_params),
+            t=jnp.zeros((self.E,), jnp.int32),
+            ep_return=jnp.zeros((self.E, self.num_agents), jnp.float32),
+            noise=jnp.zeros((self.E, self.num_agents, self.learner.noise_dim), jnp.float32),
+            learner=ls, buffer=buf, success=suc, key=k_run, env_steps=jnp.int32(0),
+        )
+
+    # -- one vectorised env step ------------------------------------------------------------------
+    def _zero_acc(self):
+        A = self.num_agents
+        acc = {
+            "episodes": jnp.int32(0), "goals": jnp.int32(0), "status": jnp.zeros((common.NUM_STATUS,), jnp.int32),
+            "return_sum": jnp.float32(0), "length_sum": jnp.float32(0),
+            "player_goals": jnp.zeros((A,), jnp.int32), "passes": jnp.zeros((A,), jnp.int32),
+            "assists": jnp.zeros((A,), jnp.int32),
+            "updates": jnp.int32(0), "loss": jnp.float32(0), "q_mean": jnp.float32(0), "epsilon": jnp.float32(0),
+            "reward_terms": {n: jnp.float32(0) for n in self.reward_terms},
+        }
+        if self.learner.kind == "ddpg":
+            acc["actor_q"] = jnp.float32(0)
+        return acc
+
+    def env_step(self, runner: RunnerState, keys, hp, env_params, acc):
+        """One step of all envs: act, step, store, update stacks and episode statistics."""
+        E, A = self.E, self.num_agents
+        act_key, env_keys = keys[0], keys[1:]
+        env_action, stored, noise, eps = self.learner.act(runner.learner, hp, runner.stack, runner.mask, act_key,
+                                                          runner.env_steps, runner.noise)
+        obs, env_state, reward, term, trunc, info = jax.vmap(self.env.step, in_axes=(0, 0, 0, None))(
+            env_keys, runner.env_state, env_action, env_params)
+        obs = obs.astype(jnp.float32)
+        reward = reward.astype(jnp.float32)
+        done = term | trunc
+        status = info["status"].astype(jnp.int32)
+        ones = jnp.ones((E, A, 1), bool)
+        new_mask = info["action_mask"] if self.has_mask else ones
+        final_mask = _get(info, "final_action_mask", new_mask) if self.has_mask else ones
+        bcast = lambda x: jnp.broadcast_to(x[:, None], (E, A))
+        row = B.Transition(obs=runner.stack[:, :, -1], action=stored, reward=reward,
+                           next_obs=info["final_obs"].astype(jnp.float32), terminated=bcast(term),
+                           truncated=bcast(trunc), next_mask=final_mask, t=bcast(runner.t))
+        buf = B.add(runner.buffer, jax.tree_util.tree_map(lambda x: x.reshape((E * A,) + x.shape[2:]), row))
+        suc = runner.success
+        if suc is not None:
+            # offense: an episode succeeds with a GOAL; defense: with any end but a goal conceded
+            success = (status == common.GOAL) if not self.defense else (status != common.GOAL)
+            suc = B.success_add(suc, row, done, success)
+        d2 = done[:, None, None]
+        stack = jnp.where(d2.reshape((E, 1, 1) + (1,) * len(self.obs_shape)),
+                          common.stack_reset(obs, self.k), common.stack_push(runner.stack, obs))
+        ep_ret = runner.ep_return + reward
+        # statistics of the episodes that ended this step
+        stats = _get(info, "episode_stats", {})
+        zA = jnp.zeros((E, A), jnp.int32)
+        df = done.astype(jnp.float32)
+        di = done.astype(jnp.int32)
+        length = _get(stats, "length", runner.t + 1).astype(jnp.float32)
+        acc = dict(acc)
+
+        def add(name, x):  # keep the accumulator dtypes fixed (also under JAX_ENABLE_X64)
+            acc[name] = acc[name] + x.astype(acc[name].dtype)
+
+        add("episodes", jnp.sum(di))
+        add("goals", jnp.sum(di * (status == common.GOAL)))
+        add("status", jnp.sum(di[:, None] * jax.nn.one_hot(status, common.NUM_STATUS, dtype=jnp.int32), axis=0))
+        add("return_sum", jnp.sum(df * jnp.mean(ep_ret, axis=1)))
+        add("length_sum", jnp.sum(df * length))
+        for name, key in (("player_goals", "goals"), ("passes", "passes"), ("assists", "assists")):
+            add(name, jnp.sum(di[:, None] * _get(stats, key, zA).astype(jnp.int32), axis=0))
+        terms = _get(info, "reward_terms", {})
+        acc["reward_terms"] = {n: acc["reward_terms"][n] + jnp.sum(terms[n]).astype(jnp.float32)
+                               for n in self.reward_terms}
+        acc["epsilon"] = jnp.asarray(eps, jnp.float32)
+        runner = runner.replace(
+            env_state=env_state, stack=stack, mask=new_mask, t=jnp.where(done, 0, runner.t + 1),
+            ep_return=jnp.where(done[:, None], 0.0, ep_ret), noise=jnp.where(d2, 0.0, noise),
+            buffer=buf, success=suc, env_steps=runner.env_steps + E)
+        return runner, acc
+
+    def update_step(self, runner: RunnerState, keys, hp, acc):
+        """One (masked until ``learning_starts``) gradient update from the replay."""
+        a = self.cfg.algo
+        batch = B.sample(runner.buffer, keys[0], a.batch_size, self.k)
+        if runner.success is not None:
+            sb = B.success_sample(runner.success, keys[1], a.batch_size, self.k)
+            batch = B.mix(keys[2], batch, sb, hp.success_prob, B.success_total(runner.success) > 0)
+        new_ls, info = self.learner.update(runner.learner, hp, batch)
+        ready = (runner.env_steps >= a.learning_starts) & (runner.buffer.size > 0)
+        ls = common.tree_where(ready, new_ls, runner.learner)
+        acc = dict(acc)
+        acc["updates"] = acc["updates"] + ready.astype(jnp.int32)
+        for k in info:
+            acc[k] = acc[k] + jnp.where(ready, info[k], 0.0).astype(jnp.float32)
+        return runner.replace(learner=ls), acc
+
+    def _iteration(self, hp, env_params, carry, _):
+        runner, acc = carry
+        E, te, gs = self.E, self.cfg.algo.train_every, self.cfg.algo.gradient_steps
+        key, sub = jax.random.split(runner.key)
+        keys = jax.random.split(sub, te * (E + 1) + gs * 3)
+        step_keys = keys[: te * (E + 1)].reshape((te, E + 1) + keys.shape[1:])
+        upd_keys = keys[te * (E + 1):].reshape((gs, 3) + keys.shape[1:])
+        runner = runner.replace(key=key)
+
+        def one_step(c, k):
+            return self.env_step(c[0], k, hp, env_params, c[1]), None
+
+        def one_update(c, k):
+            return self.update_step(c[0], k, hp, c[1]), None
+
+        if te == 1:
+            runner, acc = self.env_step(runner, step_keys[0], hp, env_params, acc)
+        else:
+            (runner, acc), _ = jax.lax.scan(one_step, (runner, acc), step_keys)
+        if gs == 1:
+            runner, acc = self.update_step(runner, upd_keys[0], hp, acc)
+        else:
+            (runner, acc), _ = jax.lax.scan(one_update, (runner, acc), upd_keys)
+        return (runner, acc), None
+
+    def _finalize(self, acc, runner):
+        eps_n = jnp.maximum(acc["episodes"], 1).astype(jnp.float32)
+        has = acc["episodes"] > 0
+        nan = jnp.float32(jnp.nan)
+        upd = jnp.maximum(acc["updates"], 1).astype(jnp.float32)
+        steps = float(self.chunk_env_steps * self.num_agents)
+        m = {
+            "env_steps": runner.env_steps,
+            "episodes": acc["episodes"],
+            "goals": acc["goals"],
+            "goal_rate": jnp.where(has, acc["goals"] / eps_n, nan),
+            "episode_return": jnp.where(has, acc["return_sum"] / eps_n, nan),
+            "episode_length": jnp.where(has, acc["length_sum"] / eps_n, nan),
+            "epsilon": acc["epsilon"],
+            "updates": acc["updates"],
+            "loss": jnp.where(acc["updates"] > 0, acc["loss"] / upd, nan),
+            "q_mean": jnp.where(acc["updates"] > 0, acc["q_mean"] / upd, nan),
+        }
+        if "actor_q" in acc:
+            m["actor_q"] = jnp.where(acc["updates"] > 0, acc["actor_q"] / upd, nan)
+        for i, name in enumerate(common.STATUS_NAMES):
+            m[f"status_{name}"] = acc["status"][i]
+        for name in ("player_goals", "passes", "assists"):
+            for p in range(self.num_agents):
+                m[f"{name}_{p}"] = acc[name][p]
+        for n in self.reward_terms:
+            m[f"reward_{n}"] = acc["reward_terms"][n] / steps
+        return m
+
+    # -- chunk / train ------------------------------------------------------------------------------
+    def chunk(self, runner: RunnerState, hp: H.HParams, env_params=None):
+        """One log chunk (``iters_per_chunk`` iterations): ``(runner, metrics dict of scalars)``."""
+        env_params = self.env_params if env_params is None else env_params
+        (runner, acc), _ = jax.lax.scan(functools.partial(self._iteration, hp, env_params),
+                                        (runner, self._zero_acc()), None, length=self.iters_per_chunk)
+        return runner, self._finalize(acc, runner)
+
+    def train(self, key, hp: Optional[H.HParams] = None, env_params=None):
+        """The whole run for one seed: ``(runner, metrics with a leading chunk axis)``."""
+        hp = self.default_hparams() if hp is None else hp
+        env_params = self.env_params if env_params is None else env_params
+        runner = self.init(key, hp, env_params)
+        return jax.lax.scan(lambda r, _: self.chunk(r, hp, env_params), runner, None, length=self.num_chunks)
+
+    __call__ = train
+
+    def policy_params(self, runner: RunnerState):
+        return self.learner.policy_params(runner.learner)
+
+    # -- greedy evaluation ----------------------------------------------------------------------------
+    def evaluate(self, policy_params, key, env_params=None, num_envs: int = 100, max_steps: int = 10_000):
+        """Greedy rollout of ``num_envs`` envs, each counted for its *first* episode only (so short
+        episodes are not over-represented). Returns per-env arrays: ``finished`` (bool), ``status``,
+        ``return`` (mean over agents), ``length``, ``goals``/``passes``/``assists`` ``(num_envs, A)``."""
+        env_params = self.env_params if env_params is None else env_params
+        N, A = num_envs, self.num_agents
+        k0, key = jax.random.split(key)
+        obs, env_state = jax.vmap(self.env.reset, in_axes=(0, None))(jax.random.split(k0, N), env_params)
+        mask = self._initial_mask(env_state, env_params, N)
+        zA = jnp.zeros((N, A), jnp.int32)
+        carry = dict(env_state=env_state, stack=common.stack_reset(obs.astype(jnp.float32), self.k), mask=mask,
+                     key=key, step=jnp.int32(0), finished=jnp.zeros((N,), bool), status=jnp.zeros((N,), jnp.int32),
+                     ret=jnp.zeros((N, A), jnp.float32), out_ret=jnp.zeros((N,), jnp.float32),
+                     length=jnp.zeros((N,), jnp.int32), goals=zA, passes=zA, assists=zA)
+
+        def cond(c):
+            return (~jnp.all(c["finished"])) & (c["step"] < max_steps)
+
+        def body(c):
+            key, sub = jax.random.split(c["key"])
+            action = self.learner.greedy(policy_params, c["stack"], c["mask"])
+            obs, st, r, term, trunc, info = jax.vmap(self.env.step, in_axes=(0, 0, 0, None))(
+                jax.random.split(sub, N), c["env_state"], action, env_params)
+            obs = obs.astype(jnp.float32)
+            done = term | trunc
+            new = done & ~c["finished"]
+            stats = _get(info, "episode_stats", {})
+            ret = c["ret"] + r.astype(jnp.float32)
+            shape = (N, 1, 1) + (1,) * len(self.obs_shape)
+            nc = dict(c)
+            nc.update(
+                env_state=st, key=key, step=c["step"] + 1,
+                stack=jnp.where(done.reshape(shape), common.stack_reset(obs, self.k),
+                                common.stack_push(c["stack"], obs)),
+                mask=info["action_mask"] if self.has_mask else c["mask"],
+                finished=c["finished"] | done,
+                status=jnp.where(new, info["status"].astype(jnp.int32), c["status"]),
+                out_ret=jnp.where(new, jnp.mean(ret, axis=1), c["out_ret"]),
+                ret=ret,
+                length=jnp.where(new, _get(stats, "length", c["step"] + 1).astype(jnp.int32), c["length"]),
+            )
+            for name in ("goals", "passes", "assists"):
+                nc[name] = jnp.where(new[:, None], _get(stats, name, zA).astype(jnp.int32), c[name])
+            return nc
+
+        c = jax.lax.while_loop(cond, body, carry)
+        return {"finished": c["finished"], "status": c["status"], "return": c["out_ret"], "length": c["length"],
+                "goals": c["goals"], "passes": c["passes"], "assists": c["assists"]}
+
+    # -- jitted, batched versions ---------------------------------------------------------------------
+    def batched(self, name: str, **static):
+        """Jitted ``name`` vmapped over (grid point, seed): ``init(keys (P,S,2), hp (P,), env_params)``,
+        ``chunk(runner (P,S), hp (P,), env_params)``, ``train(keys, hp, env_params)``,
+        ``evaluate(policy (P,S), keys (P,S,2), env_params)`` (static ``num_envs``, ``max_steps``),
+        ``train_over_envs(keys (M,S,2), hp (M,), env_params (M,...))`` (several MDPs, one compile)."""
+        opts = compiler_options()
+        ck = (name, tuple(sorted(static.items())), self.num_chunks if name.startswith("train") else None,
+              tuple(sorted(opts.items())))
+        if ck in self._jit_cache:
+            return self._jit_cache[ck]
+        if name == "init":
+            f = lambda k, h, e: self.init(k, h, e)
+            fn = jax.vmap(jax.vmap(f, (0, None, None)), (0, 0, None))
+        elif name == "chunk":
+            f = lambda r, h, e: self.chunk(r, h, e)
+            fn = jax.vmap(jax.vmap(f, (0, None, None)), (0, 0, None))
+        elif name == "train":
+            f = lambda k, h, e: self.train(k, h, e)
+            fn = jax.vmap(jax.vmap(f, (0, None, None)), (0, 0, None))
+        elif name == "train_over_envs":
+            # one run per env-params entry (each with its own hparams), seeds inside:
+            # keys (M, S, 2), hp (M,), env_params (M, ...)
+            f = lambda k, h, e: self.train(k, h, e)
+            fn = jax.vmap(jax.vmap(f, (0, None, None)), (0, 0, 0))
+        elif name == "evaluate":
+            f = lambda p, k, e: self.evaluate(p, k, e, **static)
+            fn = jax.vmap(jax.vmap(f, (0, 0, None)), (0, 0, None))
+        elif name == "policy":
+            fn = jax.vmap(jax.vmap(self.policy_params))
+        else:
+            raise ValueError(f"unknown batched function {name!r}; allowed: init, chunk, train, train_over_envs, "
+                             f"evaluate, policy")
+        jf = _Compiled(fn, donate=(0,) if name == "chunk" else (), options=opts, label=name)
+        self._jit_cache[ck] = jf
+        return jf
+
+
+class _Compiled:
+    """``jax.jit`` per argument signature (shapes, dtypes, weak types, tree structure), each
+    wrapped in ``chex.assert_max_traces(n=1)``: a silent re-trace (and so re-compilation) of a
+    signature already compiled raises instead of costing minutes."""
+
+    def __init__(self, fn, donate=(), options=None, label="fn"):
+        self._fn, self._donate, self._options, self._label = fn, donate, options or None, label
+        self._by_sig: Dict[Any, Callable] = {}
+
+    @staticmethod
+    def _signature(args):
+        leaves, tree = jax.tree_util.tree_flatten(args)
+        return tree, tuple((tuple(jnp.shape(x)), str(jnp.result_type(x)), bool(getattr(x, "weak_type", False)))
+                           for x in leaves)
+
+    def __call__(self, *args):
+        sig = self._signature(args)
+        f = self._by_sig.get(sig)
+        if f is None:
+            inner = self._fn
+
+            def body(*a):
+                return inner(*a)
+
+            body.__name__ = f"{self._label}_{id(self)}_{len(self._by_sig)}"
+            f = jax.jit(chex.assert_max_traces(body, n=1), donate_argnums=self._donate,
+                        compiler_options=self._options)
+            self._by_sig[sig] = f
+        return f(*args)
+
+    def compiled_text(self, *args) -> str:
+        """The optimised HLO of the program already compiled for this argument signature (shapes
+        suffice: ``ShapeDtypeStruct`` leaves work), for inspecting what XLA made of the loop."""
+        f = self._by_sig.get(self._signature(args))
+        if f is None:
+            raise ValueError("compiled_text: call the function once with arguments of this signature first")
+        return f.lower(*args).compile().as_text()
+
+    def compiled_count(self) -> int:
+        """How many signatures were compiled (each exactly once)."""
+        return sum(f._cache_size() for f in self._by_sig.values())
+
+
+def static_key(cfg: C.Config) -> str:
+    """A string that identifies everything the compiled functions depend on statically: the config
+    with the traced (sweepable) values neutralised and the bookkeeping fields dropped."""
+    raw = C.to_dict(cfg)
+    for k in C.SWEEPABLE:
+        node = raw
+        parts = k.split(".")
+        for p in parts[:-1]:
+            node = node[p]
+        node[parts[-1]] = None
+    raw["algo"]["max_grad_norm"] = H.clipping_enabled(cfg)
+    for k in ("seed", "seeds", "total_env_steps", "eval_episodes", "eval_max_steps", "checkpoint_every"):
+        raw["train"].pop(k)
+    raw["train"]["sweep"] = sorted(k for k, _ in cfg.train.sweep)
+    # defense only changes the graph through the success-replay criterion
+    raw["env"]["defense"] = cfg.env.is_defense if cfg.algo.success_replay.enabled else None
+    return json.dumps(raw, sort_keys=True, default=repr)
+
+
+_JIT_CACHES: Dict[str, Dict[Any, Callable]] = {}
+_TRAINERS: Dict[C.Config, "Trainer"] = {}
+
+
+def make_train(cfg: C.Config) -> Trainer:
+    """The :class:`Trainer` of a config (cached). ``make_train(cfg)(key, hparams)`` trains one seed;
+    jitted batched functions are shared by every config with the same :func:`static_key`."""
+    if not isinstance(cfg, C.Config):
+        raise ValueError(f"make_train needs a jaxsoccer.config.Config, got {type(cfg).__name__}")
+    if cfg not in _TRAINERS:
+        _TRAINERS[cfg] = Trainer(cfg)
+    return _TRAINERS[cfg]

@@ -1,0 +1,181 @@
+"""Flax networks of the learners: a pluggable torso, an MLP, the (dueling) Q head, actor and critic.
+
+Inputs are frame stacks ``(..., k, *obs_shape)``. A *torso* turns one stack into a feature vector;
+``"mlp"`` (the default) just flattens it, and image torsos (e.g. a CNN for 84x84 pixel
+observations) plug in with :func:`register_torso` without touching the learners. The MLP hidden
+layers of the config follow the torso.
+"""
+from __future__ import annotations
+
+from typing import Callable, Dict, Sequence
+
+import flax.linen as nn
+import jax
+import jax.numpy as jnp
+
+_ACTIVATIONS: Dict[str, Callable] = {
+    "relu": nn.relu,
+    "tanh": jnp.tanh,
+    "elu": nn.elu,
+    "leaky_relu": lambda x: nn.leaky_relu(x, 0.01),
+    "gelu": nn.gelu,
+    "silu": nn.silu,
+}
+
+
+def activation(name: str) -> Callable:
+    if name not in _ACTIVATIONS:
+        raise ValueError(f"activation {name!r} unknown; allowed: {tuple(_ACTIVATIONS)}")
+    return _ACTIVATIONS[name]
+
+
+def kernel_init(name: str):
+    """Kernel initialiser by name: lecun (normal, fan-in), he (normal, fan-in, x2), glorot, orthogonal."""
+    if name == "lecun":
+        return nn.initializers.lecun_normal()
+    if name == "he":
+        return nn.initializers.he_normal()
+    if name == "glorot":
+        return nn.initializers.glorot_uniform()
+    if name == "orthogonal":
+        return nn.initializers.orthogonal(jnp.sqrt(2.0))
+    raise ValueError(f"init {name!r} unknown; allowed: ('lecun', 'he', 'glorot', 'orthogonal')")
+
+
+# ---------------------------------------------------------------------------------------------
+# Torsos
+# ---------------------------------------------------------------------------------------------
+class Flatten(nn.Module):
+    """The ``mlp`` torso: flattens the last ``input_ndim`` axes (frames x features)."""
+
+    input_ndim: int
+
+    @nn.compact
+    def __call__(self, x):
+        lead = x.shape[: x.ndim - self.input_ndim]
+        return x.reshape(lead + (-1,)).astype(jnp.float32)
+
+
+_TORSOS: Dict[str, Callable] = {}
+
+
+def register_torso(name: str, factory: Callable, *, overwrite: bool = False) -> None:
+    """Register ``factory(input_ndim: int, activation: str, init: str) -> nn.Module`` under ``name``.
+
+    The module maps ``(..., k, *obs_shape)`` (``input_ndim = 1 + len(obs_shape)`` trailing axes)
+    to features ``(..., F)``; the config's ``hidden`` MLP layers are applied after it.
+    """
+    if name in _TORSOS and not overwrite:
+        raise ValueError(f"torso {name!r} is already registered; pass overwrite=True to replace it")
+    _TORSOS[name] = factory
+
+
+def make_torso(name: str, input_ndim: int, act: str, init: str) -> nn.Module:
+    if name not in _TORSOS:
+        raise ValueError(f"network torso {name!r} unknown; registered: {sorted(_TORSOS)}")
+    return _TORSOS[name](input_ndim, act, init)
+
+
+register_torso("mlp", lambda input_ndim, act, init: Flatten(input_ndim))
+
+
+# ---------------------------------------------------------------------------------------------
+# Building blocks and heads
+# ---------------------------------------------------------------------------------------------
+class MLP(nn.Module):
+    """Dense layers of the given widths, each followed by the activation."""
+
+    hidden: Sequence[int]
+    act: str = "relu"
+    kinit: str = "lecun"
+
+    @nn.compact
+    def __call__(self, x):
+        f = activation(self.act)
+        for i, h in enumerate(self.hidden):
+            x = f(nn.Dense(h, kernel_init=kernel_init(self.kinit), name=f"dense_{i}")(x))
+        return x
+
+
+def dueling_aggregate(value, advantage):
+    """Dueling head: ``Q = V + A - mean(A)`` (value ``(..., 1)``, advantage ``(..., n)``)."""
+    return value + advantage - jnp.mean(advantage, axis=-1, keepdims=True)
+
+
+class QNetwork(nn.Module):
+    """Q-values ``(..., num_actions)`` from frame stacks; optional dueling streams."""
+
+    num_actions: int
+    input_ndim: int
+    hidden: Sequence[int] = (256, 256)
+    dueling: bool = False
+    dueling_hidden: Sequence[int] = ()
+    act: str = "relu"
+    kinit: str = "lecun"
+    torso: str = "mlp"
+
+    @nn.compact
+    def __call__(self, x):
+        h = make_torso(self.torso, self.input_ndim, self.act, self.kinit)(x)
+        h = MLP(tuple(self.hidden), self.act, self.kinit, name="mlp")(h)
+        if not self.dueling:
+            return nn.Dense(self.num_actions, kernel_init=kernel_init(self.kinit), name="q")(h)
+        v = MLP(tuple(self.dueling_hidden), self.act, self.kinit, name="value_mlp")(h)
+        v = nn.Dense(1, kernel_init=kernel_init(self.kinit), name="value")(v)
+        a = MLP(tuple(self.dueling_hidden), self.act, self.kinit, name="adv_mlp")(h)
+        a = nn.Dense(self.num_actions, kernel_init=kernel_init(self.kinit), name="advantage")(a)
+        return dueling_aggregate(v, a)
+
+
+_SMALL = nn.initializers.uniform(scale=6e-3)  # DDPG paper: final layers in [-3e-3, 3e-3]
+
+
+def _small_uniform(key, shape, dtype=jnp.float32):
+    return _SMALL(key, shape, dtype) - 3e-3
+
+
+class Actor(nn.Module):
+    """Deterministic policy: ``out_dim`` outputs, tanh-squashed to [-1, 1] unless ``squash`` is off
+    (parameterised DDPG bounds them with inverting gradients instead)."""
+
+    out_dim: int
+    input_ndim: int
+    hidden: Sequence[int] = (256, 256)
+    squash: bool = True
+    act: str = "relu"
+    kinit: str = "lecun"
+    torso: str = "mlp"
+
+    @nn.compact
+    def __call__(self, x):
+        h = make_torso(self.torso, self.input_ndim, self.act, self.kinit)(x)
+        h = MLP(tuple(self.hidden), self.act, self.kinit, name="mlp")(h)
+        out = nn.Dense(self.out_dim, kernel_init=_small_uniform, name="out")(h)
+        return jnp.tanh(out) if self.squash else out
+
+
+class Critic(nn.Module):
+    """``Q(s, a)`` for a frame stack and a (normalised) action vector; returns ``(...,)``."""
+
+    input_ndim: int
+    hidden: Sequence[int] = (256, 256)
+    act: str = "relu"
+    kinit: str = "lecun"
+    torso: str = "mlp"
+
+    @nn.compact
+    def __call__(self, x, a):
+        h = make_torso(self.torso, self.input_ndim, self.act, self.kinit)(x)
+        h = jnp.concatenate([h, a.astype(jnp.float32)], axis=-1)
+        h = MLP(tuple(self.hidden), self.act, self.kinit, name="mlp")(h)
+        return nn.Dense(1, kernel_init=_small_uniform, name="q")(h)[..., 0]
+
+
+def q_network_from_config(net, num_actions: int, input_ndim: int, dueling: bool) -> QNetwork:
+    """A :class:`QNetwork` from a ``NetworkConfig``."""
+    return QNetwork(num_actions=num_actions, input_ndim=input_ndim, hidden=tuple(net.hidden), dueling=dueling,
+                    dueling_hidden=tuple(net.dueling_hidden), act=net.activation, kinit=net.init, torso=net.torso)
+
+
+def count_params(params) -> int:
+    return int(sum(x.size for x in jax.tree_util.tree_leaves(params)))

@@ -1,0 +1,174 @@
+"""Greedy evaluation of a saved policy: ``python -m jaxsoccer.evaluate --run DIR [--episodes N]``.
+
+The rollout is compiled and vmapped over (grid point, seed); each seed runs
+``ceil(episodes / seeds)`` envs in parallel and counts every env's first episode, so at least
+``episodes`` episodes are pooled over the seeds. The report (``eval.json``) has ``goal_rate`` and
+its Wilson 95 % interval ``goal_rate_ci95``, ``episodes``, HFO ``status_counts``, per-player
+goals / passes / assists, per-seed goal rates, and for defense scenarios
+``defense_success_rate`` (= 1 - goal rate) with its interval. Targets apply to the point
+estimate ``goal_rate``.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from typing import Dict, List, Optional
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from jaxsoccer import checkpoint
+from jaxsoccer import config as C
+from jaxsoccer.algos import common
+from jaxsoccer.algos.loop import Trainer, make_train
+
+EVAL_KEY_OFFSET = 1_000_003  # evaluation keys never coincide with training keys
+
+
+def seed_keys(seed: int, seeds: int, points: int, offset: int = 0):
+    """``(points, seeds, 2)`` keys: seed ``i`` is the same for every grid point."""
+    ks = jax.random.split(jax.random.PRNGKey(seed + offset), seeds)
+    return jnp.broadcast_to(ks[None], (points,) + ks.shape)
+
+
+def zeros_like_shapes(tree):
+    """Concrete zeros for a tree of ``ShapeDtypeStruct`` (a template for checkpoint loading)."""
+    def z(s):
+        if jax.dtypes.issubdtype(s.dtype, jax.dtypes.prng_key):
+            return jax.random.wrap_key_data(jnp.zeros(s.shape + (2,), jnp.uint32))
+        return np.zeros(s.shape, s.dtype)
+
+    return jax.tree_util.tree_map(z, tree)
+
+
+def policy_template(trainer: Trainer, points: int, seeds: int):
+    """Zero-filled batched policy parameters of the right structure (no compilation)."""
+    _, hp = trainer.grid()
+    keys = seed_keys(0, seeds, points)
+    init = jax.vmap(jax.vmap(trainer.init, (0, None, None)), (0, 0, None))
+    shapes = jax.eval_shape(lambda k, h, e: jax.vmap(jax.vmap(trainer.policy_params))(init(k, h, e)),
+                            keys, hp, trainer.env_params)
+    return zeros_like_shapes(shapes)
+
+
+def evaluate_policy(trainer: Trainer, policy, episodes: int, seed: int, points: List[Dict] = None) -> Dict:
+    """Run the greedy evaluation and build the report (one per grid point under ``"sweep"``)."""
+    cfg = trainer.cfg
+    leaves = jax.tree_util.tree_leaves(policy)
+    n_points, n_seeds = leaves[0].shape[:2]
+    per_seed = max(1, math.ceil(episodes / n_seeds))
+    f = trainer.batched("evaluate", num_envs=per_seed, max_steps=cfg.train.eval_max_steps)
+    out = jax.device_get(f(policy, seed_keys(seed, n_seeds, n_points, EVAL_KEY_OFFSET), trainer.env_params))
+    points = points if points is not None else [{}] * n_points
+    reports = [_report(cfg, {k: np.asarray(v)[p] for k, v in out.items()}, points[p], trainer)
+               for p in range(n_points)]
+    if n_points == 1:
+        return reports[0]
+    return {"sweep": reports}
+
+
+def _report(cfg: C.Config, o: Dict[str, np.ndarray], point: Dict, trainer: Trainer) -> Dict:
+    fin = o["finished"].astype(bool)  # (S, N)
+    n = int(fin.sum())
+    status = o["status"][fin]
+    goals = int((status == common.GOAL).sum())
+    lo, hi = common.wilson_interval(goals, n)
+    per_seed = [float(((o["status"][s] == common.GOAL) & fin[s]).sum() / max(1, fin[s].sum()))
+                for s in range(fin.shape[0])]
+    rep = {
+        "scenario": cfg.env.scenario,
+        "algo": cfg.algo.name,
+        "episodes": n,
+        "unfinished_episodes": int((~fin).sum()),
+        "seeds": int(fin.shape[0]),
+        "goal_rate": goals / n if n else float("nan"),
+        "goal_rate_ci95": [lo, hi],
+        "status_counts": {name: int((status == i).sum()) for i, name in enumerate(common.STATUS_NAMES)},
+        "mean_return": float(o["return"][fin].mean()) if n else float("nan"),
+        "mean_length": float(o["length"][fin].mean()) if n else float("nan"),
+        "per_seed_goal_rate": per_seed,
+        "players": [],
+    }
+    for p in range(trainer.num_agents):
+        row = {"agent": p}
+        for name in ("goals", "passes", "assists"):
+            tot = int(o[name][..., p][fin].sum())
+            row[name] = tot
+            row[f"{name}_per_episode"] = tot / n if n else float("nan")
+        rep["players"].append(row)
+    if cfg.env.is_defense:
+        rep["defense_success_rate"] = 1.0 - rep["goal_rate"] if n else float("nan")
+        rep["defense_success_rate_ci95"] = [1.0 - hi, 1.0 - lo]
+    if point:
+        rep["hparams"] = dict(point)
+    return rep
+
+
+def load_run(run_dir: str):
+    """``(trainer, policy params, meta)`` of a finished run folder."""
+    meta_path = os.path.join(run_dir, "policy.json")
+    params_path = os.path.join(run_dir, "policy.msgpack")
+    if not os.path.isfile(meta_path) or not os.path.isfile(params_path):
+        raise ValueError(f"{run_dir} holds no saved policy (policy.json and policy.msgpack); "
+                         f"was the training run completed?")
+    try:
+        with open(meta_path, "r", encoding="utf-8") as fh:
+            meta = json.load(fh)
+    except (OSError, ValueError) as e:
+        raise ValueError(f"cannot read {meta_path}: {e}") from None
+    cfg = C.from_dict(meta["config"])
+    trainer = make_train(cfg)
+    template = policy_template(trainer, len(meta["grid_points"]), cfg.train.seeds)
+    policy = checkpoint.load(params_path, template)
+    return trainer, policy, meta
+
+
+def write_report(path: str, report: Dict) -> None:
+    checkpoint.atomic_write_text(path, json.dumps(report, indent=2, allow_nan=True) + "\n")
+
+
+def summary_line(report: Dict) -> str:
+    reps = report["sweep"] if "sweep" in report else [report]
+    parts = []
+    for r in reps:
+        s = f"goal_rate {r['goal_rate']:.4f} (95% CI {r['goal_rate_ci95'][0]:.4f}-{r['goal_rate_ci95'][1]:.4f}) " \
+            f"over {r['episodes']} episodes"
+        if "defense_success_rate" in r:
+            s += f"; defense_success_rate {r['defense_success_rate']:.4f}"
+        if "hparams" in r:
+            s = f"{r['hparams']}: " + s
+        parts.append(s)
+    return "\n".join(parts)
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    ap = argparse.ArgumentParser(prog="python -m jaxsoccer.evaluate", description=__doc__.split("\n")[0])
+    ap.add_argument("--run", required=True, help="a folder written by python -m jaxsoccer.train")
+    ap.add_argument("--episodes", type=int, default=None, help="greedy episodes (default: the run's eval_episodes)")
+    ap.add_argument("--seed", type=int, default=None, help="evaluation seed (default: the run's train.seed)")
+    ap.add_argument("--output", default=None, help="report path (default: RUN/eval.json)")
+    args = ap.parse_args(argv)
+    try:
+        if args.episodes is not None and args.episodes < 1:
+            raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
+        trainer, policy, meta = load_run(args.run)
+        cfg = trainer.cfg
+        episodes = args.episodes or cfg.train.eval_episodes
+        seed = cfg.train.seed if args.seed is None else args.seed
+        report = evaluate_policy(trainer, policy, episodes, seed, meta["grid_points"])
+        report_path = args.output or os.path.join(args.run, "eval.json")
+        write_report(report_path, report)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(json.dumps(report, indent=2))
+    print(summary_line(report), file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,314 @@
+"""Training CLI: ``python -m jaxsoccer.train --config configs/NAME.yaml [--set k=v ...] [--seeds N] [--out DIR]``.
+
+Drives the compiled chunk function of :func:`jaxsoccer.algos.loop.make_train` from Python (all
+seeds and sweep points in one vmapped call per chunk), with a tqdm progress bar showing the live
+goal rate, and writes into ``DIR``:
+
+* ``config.yaml``: the resolved config (after ``--set`` / ``--seeds``);
+* ``metrics.csv``: one row per (grid point, seed, chunk);
+* ``checkpoints/latest.msgpack``: runner state every ``train.checkpoint_every`` chunks (resume);
+* ``policy.msgpack`` + ``policy.json``: final policy parameters (batched over grid point and seed)
+  and the config needed to rebuild the network;
+* ``eval.json``: greedy evaluation report (see :mod:`jaxsoccer.evaluate`);
+* ``learning_curve.png`` and ``run.json`` (status, wall time, throughput).
+
+Every file is written atomically. A non-empty ``DIR`` is refused unless ``--resume`` (continue from
+its checkpoint; the config must match, except budget/evaluation/checkpoint settings) or
+``--force`` (replace this tool's files in it). A resumed run gives bit-identical results to an
+uninterrupted one.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import json
+import os
+import shutil
+import sys
+import time
+from typing import Dict, List, Optional
+
+import jax
+import numpy as np
+
+from jaxsoccer import checkpoint
+from jaxsoccer import config as C
+from jaxsoccer.algos.loop import Trainer, make_train  # noqa: F401  (re-exported: jaxsoccer.train.make_train)
+from jaxsoccer.evaluate import evaluate_policy, seed_keys, summary_line, write_report, zeros_like_shapes
+
+RUN_FILES = ("config.yaml", "metrics.csv", "checkpoints", "policy.msgpack", "policy.json", "eval.json",
+             "learning_curve.png", "run.json")
+# keys that may differ between a checkpointed run and its resumption
+RESUMABLE_CHANGES = ("train.total_env_steps", "train.eval_episodes", "train.eval_max_steps", "train.checkpoint_every")
+
+
+class RunDirError(ValueError):
+    """The output folder cannot be used as asked (not empty, nothing to resume, config differs)."""
+
+
+def _flat(d, prefix=""):
+    out = {}
+    for k, v in d.items():
+        key = f"{prefix}{k}"
+        if isinstance(v, dict) and k not in ("overrides", "sweep"):
+            out.update(_flat(v, key + "."))
+        else:
+            out[key] = v
+    return out
+
+
+def _config_diff(a: C.Config, b: C.Config) -> List[str]:
+    fa, fb = _flat(C.to_dict(a)), _flat(C.to_dict(b))
+    return sorted(k for k in set(fa) | set(fb) if fa.get(k) != fb.get(k))
+
+
+def prepare_out_dir(out: str, cfg: C.Config, resume: bool, force: bool) -> bool:
+    """Check ``out`` against the flags; returns True when a checkpoint should be resumed."""
+    if resume and force:
+        raise RunDirError("--resume and --force exclude each other")
+    exists = os.path.isdir(out)
+    if os.path.exists(out) and not exists:
+        raise RunDirError(f"output path {out} exists and is not a folder")
+    entries = os.listdir(out) if exists else []
+    ckpt = os.path.join(out, "checkpoints", "latest.msgpack")
+    if resume:
+        if not os.path.isfile(ckpt):
+            raise RunDirError(f"nothing to resume: {ckpt} does not exist")
+        try:
+            old = C.load_config(os.path.join(out, "config.yaml"))
+        except C.ConfigError as e:
+            raise RunDirError(f"cannot resume {out}: its config.yaml is unusable ({e})") from None
+        diff = [k for k in _config_diff(old, cfg) if k not in RESUMABLE_CHANGES]
+        if diff:
+            raise RunDirError(f"cannot resume {out}: its config differs in {', '.join(diff)} "
+                              f"(only {', '.join(RESUMABLE_CHANGES)} may change); use --force or another --out")
+        return True
+    if entries and not force:
+        what = "a different run" if os.path.isfile(os.path.join(out, "config.yaml")) else "files"
+        try:
+            if what != "files" and not _config_diff(C.load_config(os.path.join(out, "config.yaml")), cfg):
+                what = "a run of the same config"
+        except C.ConfigError:
+            pass
+        raise RunDirError(f"output folder {out} is not empty (it holds {what}); pass --resume to continue "
+                          f"its checkpoint, --force to overwrite it, or choose another --out")
+    if force:
+        for name in RUN_FILES:
+            p = os.path.join(out, name)
+            if os.path.isdir(p):
+                shutil.rmtree(p)
+            elif os.path.exists(p):
+                os.unlink(p)
+    os.makedirs(out, exist_ok=True)
+    return False
+
+
+def _metric_rows(m: Dict[str, np.ndarray], chunk: int, points: List[Dict], wall: float) -> List[Dict]:
+    rows = []
+    n_points, n_seeds = np.asarray(m["env_steps"]).shape[:2]
+    for p in range(n_points):
+        for s in range(n_seeds):
+            row = {"point": p, "seed": s, "chunk": chunk, "wall_time": round(wall, 3)}
+            for k, v in points[p].items():
+                row[f"hp:{k}"] = v
+            for k, v in m.items():
+                x = np.asarray(v)[p, s]
+                row[k] = x.item()
+            rows.append(row)
+    return rows
+
+
+def write_metrics_csv(path: str, rows: List[Dict]) -> None:
+    if not rows:
+        return
+    cols = list(rows[0].keys())
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore")
+    w.writeheader()
+    w.writerows(rows)
+    checkpoint.atomic_write_text(path, buf.getvalue())
+
+
+def read_metrics_csv(path: str, before_chunk: int) -> List[Dict]:
+    if not os.path.isfile(path):
+        return []
+    with open(path, newline="", encoding="utf-8") as fh:
+        rows = list(csv.DictReader(fh))
+    out = []
+    for r in rows:
+        if int(r["chunk"]) < before_chunk:
+            out.append({k: _num(v) for k, v in r.items()})
+    return out
+
+
+def _num(v: str):
+    try:
+        f = float(v)
+    except (TypeError, ValueError):
+        return v
+    return int(f) if f.is_integer() and "." not in v and "e" not in v.lower() and "nan" not in v.lower() else f
+
+
+def plot_learning_curve(path: str, rows: List[Dict], points: List[Dict], title: str) -> None:
+    """Goal rate and episode return against env steps (mean over seeds, min-max band)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    for p in range(len(points)):
+        sub = [r for r in rows if int(r["point"]) == p]
+        seeds = sorted({int(r["seed"]) for r in sub})
+        chunks = sorted({int(r["chunk"]) for r in sub})
+        label = ", ".join(f"{k.split('.')[-1]}={v}" for k, v in points[p].items()) or None
+        for ax, key in zip(axes, ("goal_rate", "episode_return")):
+            grid = np.full((len(seeds), len(chunks)), np.nan)
+            steps = np.zeros(len(chunks))
+            for r in sub:
+                i, j = seeds.index(int(r["seed"])), chunks.index(int(r["chunk"]))
+                grid[i, j] = float(r[key])
+                steps[j] = float(r["env_steps"])
+            with np.errstate(all="ignore"):
+                import warnings
+
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", RuntimeWarning)
+                    mean, lo, hi = np.nanmean(grid, 0), np.nanmin(grid, 0), np.nanmax(grid, 0)
+            line, = ax.plot(steps, mean, label=label)
+            if len(seeds) > 1:
+                ax.fill_between(steps, lo, hi, alpha=0.2, color=line.get_color())
+            ax.set_xlabel("env steps per seed")
+            ax.set_ylabel(key.replace("_", " "))
+    axes[0].set_ylim(-0.02, 1.02)
+    if len(points) > 1:
+        axes[0].legend(fontsize=7)
+    fig.suptitle(title)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=100)
+    plt.close(fig)
+    checkpoint.atomic_write_bytes(path, buf.getvalue())
+
+
+def _runner_template(trainer: Trainer, keys, hp):
+    init = jax.vmap(jax.vmap(trainer.init, (0, None, None)), (0, 0, None))
+    return zeros_like_shapes(jax.eval_shape(init, keys, hp, trainer.env_params))
+
+
+def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool = True,
+                 log=lambda s: print(s, file=sys.stderr)) -> Dict:
+    """Train ``cfg`` into folder ``out`` (prepared by :func:`prepare_out_dir`); returns the eval report."""
+    from tqdm import tqdm
+
+    t_start = time.time()
+    trainer = make_train(cfg)
+    points, hp = trainer.grid()
+    n_points, n_seeds = len(points), cfg.train.seeds
+    keys = seed_keys(cfg.train.seed, n_seeds, n_points)
+    env_params = trainer.env_params
+    ckpt_path = os.path.join(out, "checkpoints", "latest.msgpack")
+    metrics_path = os.path.join(out, "metrics.csv")
+    checkpoint.atomic_write_text(os.path.join(out, "config.yaml"), C.dump_yaml(cfg))
+
+    def status(state, **kw):
+        info = {"status": state, "scenario": cfg.env.scenario, "algo": cfg.algo.name, "seeds": n_seeds,
+                "grid_points": points, "num_chunks": trainer.num_chunks, "chunk_env_steps": trainer.chunk_env_steps,
+                "total_env_steps_per_seed": trainer.total_env_steps}
+        info.update(kw)
+        checkpoint.atomic_write_text(os.path.join(out, "run.json"), json.dumps(info, indent=2) + "\n")
+
+    if resume:
+        template = {"chunk": np.int64(0), "runner": _runner_template(trainer, keys, hp)}
+        state = checkpoint.load(ckpt_path, template)
+        start, runner = int(state["chunk"]), state["runner"]
+        rows = read_metrics_csv(metrics_path, start)
+        log(f"resuming {out} at chunk {start}/{trainer.num_chunks}")
+    else:
+        start, rows = 0, []
+        runner = trainer.batched("init")(keys, hp, env_params)
+    status("running", chunk=start)
+    chunk_fn = trainer.batched("chunk")
+    bar = tqdm(total=trainer.num_chunks, initial=start, disable=not progress, unit="chunk", file=sys.stderr,
+               desc=f"{cfg.algo.name} {cfg.env.scenario}", dynamic_ncols=True)
+    t_loop, steps_done = time.time(), 0
+    for c in range(start, trainer.num_chunks):
+        runner, m = chunk_fn(runner, hp, env_params)
+        m = jax.device_get(m)
+        steps_done += trainer.chunk_env_steps * n_seeds * n_points
+        rows.extend(_metric_rows(m, c, points, time.time() - t_start))
+        with np.errstate(all="ignore"):
+            gr = float(np.nanmean(np.asarray(m["goal_rate"]))) if np.any(np.isfinite(m["goal_rate"])) else float("nan")
+            ret = float(np.nanmean(np.asarray(m["episode_return"]))) if np.any(np.isfinite(m["episode_return"])) \
+                else float("nan")
+        post = {"goal_rate": f"{gr:.3f}"}
+        if cfg.env.is_defense:
+            post["defense_success"] = f"{1 - gr:.3f}"
+        post.update(ret=f"{ret:.3g}", eps=f"{float(np.mean(m['epsilon'])):.3f}", steps=int(np.max(m["env_steps"])))
+        bar.set_postfix(post)
+        bar.update(1)
+        write_metrics_csv(metrics_path, rows)
+        if (c + 1) % cfg.train.checkpoint_every == 0 or c + 1 == trainer.num_chunks:
+            checkpoint.save(ckpt_path, {"chunk": np.int64(c + 1), "runner": runner})
+            status("running", chunk=c + 1)
+    bar.close()
+    loop_wall = time.time() - t_loop
+    policy = trainer.batched("policy")(runner)
+    checkpoint.save(os.path.join(out, "policy.msgpack"), policy)
+    meta = {"format": "jaxsoccer-policy-1", "learner": cfg.algo.name, "config": C.to_dict(cfg), "grid_points": points,
+            "seeds": n_seeds, "num_agents": trainer.num_agents, "obs_shape": list(trainer.obs_shape),
+            "frame_stack": trainer.k, "leading_axes": ["grid_point", "seed"]}
+    if cfg.algo.name == "ddpg":
+        meta["ddpg_form"] = trainer.learner.form
+    checkpoint.atomic_write_text(os.path.join(out, "policy.json"), json.dumps(meta, indent=2) + "\n")
+    if rows:
+        plot_learning_curve(os.path.join(out, "learning_curve.png"), rows, points,
+                            f"{cfg.algo.name} on {cfg.env.scenario}")
+    report = evaluate_policy(trainer, policy, cfg.train.eval_episodes, cfg.train.seed, points)
+    write_report(os.path.join(out, "eval.json"), report)
+    sps = steps_done / loop_wall if loop_wall > 0 and steps_done else float("nan")
+    status("complete", chunk=trainer.num_chunks, wall_time_s=round(time.time() - t_start, 2),
+           train_loop_s=round(loop_wall, 2), env_steps_per_s=round(sps, 1))
+    log(summary_line(report))
+    log(f"wrote {out} ({time.time() - t_start:.1f} s; {sps:,.0f} env steps/s in the training loop, compile included)")
+    return report
+
+
+def build_parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(prog="python -m jaxsoccer.train", description=__doc__.split("\n")[0])
+    ap.add_argument("--config", required=True, help="YAML config (see configs/)")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="override a config value, e.g. --set algo.lr=1e-4 (repeatable; values parse as YAML)")
+    ap.add_argument("--seeds", type=int, default=None, help="number of seeds (overrides train.seeds)")
+    ap.add_argument("--out", default=None, help="output folder (default: runs/<config name>)")
+    ap.add_argument("--resume", action="store_true", help="continue the checkpointed run in --out")
+    ap.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return ap
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    args = build_parser().parse_args(argv)
+    sets = list(args.set)
+    if args.seeds is not None:
+        sets.append(f"train.seeds={args.seeds}")
+    try:
+        cfg = C.load_config(args.config, sets)
+        out = args.out or os.path.join("runs", os.path.splitext(os.path.basename(args.config))[0])
+        resume = prepare_out_dir(out, cfg, args.resume, args.force)
+        run_training(cfg, out, resume=resume, progress=not args.no_progress)
+    except (C.ConfigError, RunDirError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except ValueError as e:  # e.g. an env that does not fit the learner
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("interrupted; resume with --resume", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,302 @@
+"""Unit tests of the learners' pieces: schedules, masking, targets, dueling, buffer, success replay,
+frame stacks, inverting gradients, checkpoints and the probe environments' contract."""
+import os
+
+import flax.linen as nn
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxsoccer import checkpoint, registry
+from jaxsoccer.algos import buffer as B
+from jaxsoccer.algos import common, networks
+from jaxsoccer.algos import probe_envs as P
+from jaxsoccer.algos.ddpg import detect_form, invert_gradients
+from jaxsoccer.algos.dqn import td_targets
+from jaxsoccer import spaces
+
+
+# ---------------------------------------------------------------------------------------------
+# schedules, masking, losses, intervals
+# ---------------------------------------------------------------------------------------------
+def test_linear_and_step_epsilon_schedules():
+    f = lambda kind, t: float(common.epsilon_schedule(kind, 1.0, 0.01, 1000, t))
+    assert f("linear", 0) == 1.0
+    assert f("linear", 500) == pytest.approx(0.505)
+    assert f("linear", 1000) == pytest.approx(0.01)
+    assert f("linear", 10 ** 6) == pytest.approx(0.01)
+    # seed 004's abrupt schedule: 1.0 for the first `steps` actions, then the end value
+    assert f("step", 999) == 1.0 and f("step", 1000) == pytest.approx(0.01)
+    assert f("constant", 123) == 1.0 and f("none", 0) == 0.0
+    with pytest.raises(ValueError, match="cosine"):
+        common.epsilon_schedule("cosine", 1.0, 0.0, 10, 0)
+
+
+def test_masked_argmax_max_and_random_never_pick_illegal():
+    q = jnp.array([[5.0, 1.0, 3.0], [0.0, -1.0, -2.0]])
+    mask = jnp.array([[False, True, True], [False, False, False]])
+    np.testing.assert_array_equal(common.masked_argmax(q, mask), [2, 0])  # all-illegal row falls back
+    np.testing.assert_allclose(common.masked_max(q, mask), [3.0, 0.0])
+    m = jnp.array([[True, False, True, False]] * 64)
+    draws = jax.vmap(lambda k: common.random_legal(k, m))(jax.random.split(jax.random.PRNGKey(0), 200))
+    assert set(np.unique(draws)) == {0, 2}
+
+
+def test_huber_and_wilson():
+    np.testing.assert_allclose(common.huber(jnp.array([0.5, -2.0]), 1.0), [0.125, 1.5])
+    lo, hi = common.wilson_interval(50, 100)
+    assert lo == pytest.approx(0.4038, abs=1e-4) and hi == pytest.approx(0.5962, abs=1e-4)
+    lo, hi = common.wilson_interval(0, 10)
+    assert lo == 0.0 and hi == pytest.approx(0.2775, abs=1e-4)
+    assert common.wilson_interval(0, 0) == (0.0, 1.0)
+
+
+def test_double_vs_vanilla_targets_and_masked_bootstrap():
+    # next-state Q: the target net prefers action 0, the online net prefers action 1
+    qt = jnp.array([[10.0, 2.0, 50.0]])
+    qo = jnp.array([[1.0, 3.0, 100.0]])
+    mask = jnp.array([[True, True, False]])  # action 2 is illegal in the next state
+    r, f = jnp.array([1.0]), jnp.array([False])
+    args = dict(reward=r, terminated=f, truncated=f, next_mask=mask, gamma=0.5, bootstrap_on_truncation=0.0)
+    assert float(td_targets(qt, qo, double=False, **args)[0]) == pytest.approx(1 + 0.5 * 10)  # max of target
+    assert float(td_targets(qt, qo, double=True, **args)[0]) == pytest.approx(1 + 0.5 * 2)  # target at online argmax
+    # terminal: no bootstrap; truncation bootstraps only when asked
+    a2 = dict(args, terminated=jnp.array([True]))
+    assert float(td_targets(qt, qo, double=False, **a2)[0]) == 1.0
+    a3 = dict(args, truncated=jnp.array([True]))
+    assert float(td_targets(qt, qo, double=False, **a3)[0]) == 1.0
+    a3["bootstrap_on_truncation"] = 1.0
+    assert float(td_targets(qt, qo, double=False, **a3)[0]) == pytest.approx(6.0)
+
+
+def test_dueling_aggregation_and_network():
+    v, a = jnp.array([[2.0]]), jnp.array([[1.0, 2.0, 6.0]])
+    q = networks.dueling_aggregate(v, a)
+    np.testing.assert_allclose(q, [[0.0, 1.0, 5.0]])
+    assert float(q.mean()) == pytest.approx(2.0)  # mean Q = V
+    net = networks.QNetwork(num_actions=3, input_ndim=2, hidden=(8,), dueling=True, dueling_hidden=(4,))
+    x = jax.random.normal(jax.random.PRNGKey(0), (5, 1, 4))
+    params = net.init(jax.random.PRNGKey(1), x)
+    assert {"value", "advantage", "value_mlp", "adv_mlp"} <= set(params["params"])
+    # adding a constant to every advantage leaves Q unchanged (V + A - mean A)
+    p2 = jax.tree_util.tree_map(lambda t: t, params)
+    p2["params"]["advantage"]["bias"] = p2["params"]["advantage"]["bias"] + 7.0
+    np.testing.assert_allclose(net.apply(params, x), net.apply(p2, x), rtol=1e-5, atol=1e-5)
+    # ... while the value bias shifts every Q by the same amount
+    p3 = jax.tree_util.tree_map(lambda t: t, params)
+    p3["params"]["value"]["bias"] = p3["params"]["value"]["bias"] + 1.5
+    np.testing.assert_allclose(net.apply(p3, x) - net.apply(params, x), 1.5, rtol=1e-5)
+
+
+def test_init_options_and_pluggable_torso():
+    x = jnp.ones((1, 1, 256))
+    std = {}
+    for init in ("lecun", "he", "glorot", "orthogonal"):
+        net = networks.QNetwork(num_actions=2, input_ndim=2, hidden=(64,), kinit=init)
+        std[init] = float(jnp.std(net.init(jax.random.PRNGKey(0), x)["params"]["mlp"]["dense_0"]["kernel"]))
+    assert std["he"] == pytest.approx(std["lecun"] * np.sqrt(2), rel=0.05)
+    with pytest.raises(ValueError, match="init 'bogus'"):
+        networks.kernel_init("bogus")
+    with pytest.raises(ValueError, match="activation"):
+        networks.activation("swish2")
+
+    class LastFrame(nn.Module):  # a torso that only looks at the newest frame
+        @nn.compact
+        def __call__(self, x):
+            return x[..., -1, :]
+
+    networks.register_torso("last_frame_test", lambda nd, act, init: LastFrame(), overwrite=True)
+    net = networks.QNetwork(num_actions=2, input_ndim=2, hidden=(4,), torso="last_frame_test")
+    xs = jax.random.normal(jax.random.PRNGKey(2), (3, 4, 5))
+    params = net.init(jax.random.PRNGKey(0), xs)
+    xs2 = xs.at[:, :-1].set(0.0)  # older frames do not matter
+    np.testing.assert_allclose(net.apply(params, xs), net.apply(params, xs2))
+    with pytest.raises(ValueError, match="torso 'nope'"):
+        networks.QNetwork(num_actions=2, input_ndim=2, torso="nope").init(jax.random.PRNGKey(0), xs)
+
+
+# ---------------------------------------------------------------------------------------------
+# replay buffer
+# ---------------------------------------------------------------------------------------------
+def _row(n, value, t=0, term=False, obs_dim=1, next_value=None):
+    v = jnp.full((n, obs_dim), value, jnp.float32)
+    nv = v + 1 if next_value is None else jnp.full((n, obs_dim), next_value, jnp.float32)
+    return B.Transition(obs=v, action=jnp.arange(n, dtype=jnp.int32), reward=jnp.full((n,), value, jnp.float32),
+                        next_obs=nv, terminated=jnp.full((n,), term), truncated=jnp.zeros((n,), bool),
+                        next_mask=jnp.ones((n, 2), bool), t=jnp.full((n,), t, jnp.int32))
+
+
+def test_buffer_wraparound_keeps_newest_rows():
+    buf = B.init(_row(3, 0.0), rows=5)
+    add = jax.jit(B.add)
+    for i in range(7):
+        buf = add(buf, _row(3, float(i)))
+    assert int(buf.ptr) == 2 and int(buf.size) == 5
+    np.testing.assert_array_equal(np.asarray(buf.data.reward[:, 0]), [5, 6, 2, 3, 4])
+    # every sample comes from the stored rows 2..6, all columns
+    rows, cols, age = B.sample_indices(buf, jax.random.PRNGKey(0), 4096)
+    vals = np.asarray(buf.data.reward[rows, cols])
+    assert set(np.unique(vals)) == {2, 3, 4, 5, 6}
+    assert set(np.unique(np.asarray(cols))) == {0, 1, 2}
+    np.testing.assert_array_equal(np.asarray(buf.data.reward[(buf.ptr - buf.size + age) % 5, 0]), vals)
+    assert B.num_rows(10, 3) == 4
+
+
+def _jaxpr_profile(rows):
+    buf = B.init(_row(4, 0.0, obs_dim=6), rows=rows)
+    jaxpr = jax.make_jaxpr(lambda b, k: B.sample(b, k, 32, 3))(buf, jax.random.PRNGKey(0))
+    outs = [v.aval for e in jaxpr.jaxpr.eqns for v in e.outvars]
+    prims = [e.primitive.name for e in jaxpr.jaxpr.eqns]
+    return prims, max(int(np.prod(a.shape)) for a in outs)
+
+
+def test_sampling_cost_does_not_grow_with_capacity():
+    """O(batch) sampling: the sampling program is the same for a 100-row and a 100,000-row buffer,
+    and no intermediate is larger than the batch (32 x 3 frames x 6 features)."""
+    small, big = _jaxpr_profile(100), _jaxpr_profile(100_000)
+    assert small[0] == big[0]
+    assert big[1] == small[1] <= 32 * 3 * 6
+
+
+def test_frame_stacks_at_episode_boundaries():
+    """k = 3, one stream. Episode 1: obs 10, 11, 12, final_obs 13 (terminal); episode 2: 20, 21, ...
+    The final transition's next stack pushes final_obs; a new stack starts from the reset obs."""
+    buf = B.init(_row(1, 0.0), rows=16)
+    seq = [(10, 0, False, 11), (11, 1, False, 12), (12, 2, True, 13), (20, 0, False, 21), (21, 1, False, 22)]
+    for v, t, term, nv in seq:
+        buf = B.add(buf, _row(1, float(v), t=t, term=term, next_value=float(nv)))
+    rows = jnp.arange(5)
+    batch = B.gather(buf, rows, jnp.zeros(5, jnp.int32), k=3)
+    obs = np.asarray(batch.obs[..., 0])
+    nxt = np.asarray(batch.next_obs[..., 0])
+    np.testing.assert_array_equal(obs, [[10, 10, 10], [10, 10, 11], [10, 11, 12], [20, 20, 20], [20, 20, 21]])
+    np.testing.assert_array_equal(nxt, [[10, 10, 11], [10, 11, 12], [11, 12, 13], [20, 20, 21], [20, 21, 22]])
+    # the runner's stacks (stack_reset / stack_push) agree with the reconstruction
+    st = common.stack_reset(jnp.full((1, 1, 1), 10.0), 3)
+    st = common.stack_push(st, jnp.full((1, 1, 1), 11.0))
+    np.testing.assert_array_equal(np.asarray(st[0, 0, :, 0]), obs[1])
+    # a full buffer never samples the oldest k-1 rows (their stacks would reach overwritten frames)
+    full = B.init(_row(1, 0.0), rows=4)
+    for i in range(9):
+        full = B.add(full, _row(1, float(i), t=i))
+    _, _, age = B.sample_indices(full, jax.random.PRNGKey(1), 512, k=3)
+    assert int(age.min()) == 2
+
+
+def test_success_replay_holds_exactly_the_goal_episodes_in_order():
+    E, C = 2, 6
+    ex = jax.tree_util.tree_map(lambda x: x.reshape((E, 1) + x.shape[1:]), _row(E, 0.0))
+    sb = B.success_init(ex, C)
+    add = jax.jit(B.success_add)
+    # env 0: ep1 (3 steps, GOAL), ep2 (2 steps, no goal), ep3 (2 steps, GOAL), ep4 (4 steps, GOAL)
+    # env 1: one 3-step episode without a goal, then idles in a long episode
+    episodes0 = [(100, 3, True), (200, 2, False), (300, 2, True), (400, 4, True)]
+    steps0 = [(base + t, t == n - 1, goal and t == n - 1) for base, n, goal in episodes0 for t in range(n)]
+    snapshots = {}
+    for i, (v0, done0, goal0) in enumerate(steps0):
+        v1, done1 = 900 + i, i == 2
+        step = _row(2, 0.0)
+        step = step.replace(obs=jnp.array([[v0], [v1]], jnp.float32), reward=jnp.array([v0, v1], jnp.float32))
+        step = jax.tree_util.tree_map(lambda x: x.reshape((E, 1) + x.shape[1:]), step)
+        sb = add(sb, step, jnp.array([done0, done1]), jnp.array([goal0, False]))
+        snapshots[i] = sb
+    got = lambda s: list(np.asarray(B.success_committed(s, 0).reward[:, 0]).astype(int))
+    assert got(snapshots[2]) == [100, 101, 102]  # after the first goal: exactly that episode, in order
+    assert got(snapshots[4]) == [100, 101, 102]  # the failed episode was dropped
+    assert got(snapshots[6]) == [100, 101, 102, 300, 301]
+    # ring of 6: the 4-step goal episode overwrites the oldest, leaving the newest 6 goal transitions
+    assert got(sb) == [300, 301, 400, 401, 402, 403]
+    assert int(sb.size[1]) == 0  # env 1 never scored
+    # mid-episode, tentative rows never count: while ep4 runs, the committed part only shrinks
+    assert got(snapshots[8]) == [101, 102, 300, 301]  # 2 tentative rows overwrote 100 (and a free slot)
+    # sampling draws only committed rows, and both frames of a stack come from the same episode
+    batch = B.success_sample(sb, jax.random.PRNGKey(0), 2048, k=2)
+    assert set(np.unique(np.asarray(batch.reward)).astype(int)) == {300, 301, 400, 401, 402, 403}
+    m = B.mix(jax.random.PRNGKey(1), B.sample(B.add(B.init(_row(1, 0.0), 4), _row(1, -1.0)), jax.random.PRNGKey(2),
+                                              2048, 2), batch, 1.0, jnp.bool_(True))
+    assert np.all(np.asarray(m.reward) >= 300)
+    m0 = B.mix(jax.random.PRNGKey(1), batch.replace(reward=batch.reward * 0 - 1), batch, 1.0, jnp.bool_(False))
+    assert np.all(np.asarray(m0.reward) == -1)
+
+
+# ---------------------------------------------------------------------------------------------
+# DDPG pieces
+# ---------------------------------------------------------------------------------------------
+def test_inverting_gradients():
+    g = invert_gradients(jnp.array([1.0, -1.0, 1.0, -1.0]), jnp.array([0.5, 0.5, 1.2, -1.4]))
+    np.testing.assert_allclose(g, [0.25, -0.75, -0.1, 0.2], rtol=1e-6)  # shrinks near, reverses past a bound
+
+
+def test_ddpg_form_detection():
+    d = spaces.Discrete(4, shape=(1,))
+    b = spaces.Box(-1, 1, (1, 2))
+    assert detect_form(d, "auto") == "discrete"
+    assert detect_form(b, "auto") == "continuous"
+    assert detect_form(spaces.Tuple([d, b]), "auto") == "parameterised"
+    with pytest.raises(ValueError, match="needs 'continuous'"):
+        detect_form(b, "discrete")
+
+
+# ---------------------------------------------------------------------------------------------
+# checkpoints
+# ---------------------------------------------------------------------------------------------
+def test_checkpoint_roundtrip_atomic_and_mismatch(tmp_path):
+    tree = {"a": jnp.arange(3.0), "k": jax.random.key(3), "raw": jax.random.PRNGKey(1), "n": np.int64(5)}
+    path = str(tmp_path / "c.msgpack")
+    checkpoint.save(path, tree)
+    assert sorted(os.listdir(tmp_path)) == ["c.msgpack"]  # no temp file left behind
+    back = checkpoint.load(path, tree)
+    np.testing.assert_array_equal(back["a"], tree["a"])
+    np.testing.assert_array_equal(jax.random.key_data(back["k"]), jax.random.key_data(tree["k"]))
+    assert int(back["n"]) == 5
+    with pytest.raises(ValueError, match="does not match"):
+        checkpoint.load(path, {"other": jnp.zeros(2)})
+    with pytest.raises(ValueError, match="cannot read"):
+        checkpoint.load(str(tmp_path / "missing"), tree)
+
+
+# ---------------------------------------------------------------------------------------------
+# probe environments follow the env contract
+# ---------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["probe/two_step", "probe/continuous", "probe/parameterised"])
+def test_probe_env_contract(name):
+    env, params = registry.make(name, num_agents=2)
+    key = jax.random.PRNGKey(0)
+    obs, st = env.reset(key, params)
+    assert obs.shape == (2,) + env.observation_space(params).shape[1:] and obs.dtype == jnp.float32
+    act = env.action_space(params).sample(key)
+    obs2, st2, r, term, trunc, info = jax.jit(env.step)(key, st, act, params)
+    assert r.shape == (2,) and term.shape == () and trunc.shape == ()
+    assert {"final_obs", "status", "episode_stats", "reward_terms"} <= set(info)
+    assert {"length", "goals", "passes", "assists"} <= set(info["episode_stats"])
+    assert info["final_obs"].shape == obs.shape
+    if name == "probe/two_step":
+        assert not bool(term) and np.all(info["action_mask"]) and int(info["status"]) == 0
+        np.testing.assert_array_equal(info["final_obs"], obs2)  # not done: final_obs == obs
+        obs3, _, r3, term3, _, info3 = env.step(key, st2, act, params)
+        assert bool(term3) and int(info3["status"]) == 1 and np.all(r3 == 1.0)  # GOAL, autoreset
+        np.testing.assert_array_equal(obs3, params.obs_table[jnp.array([0, 0])])
+
+
+def test_q_star_and_all_discrete_probes_share_shapes():
+    shapes = {jax.tree_util.tree_map(lambda x: x.shape, f()).__repr__() for f in P.DISCRETE_PROBES.values()}
+    assert len(shapes) == 1  # one compiled loop trains any of them
+    np.testing.assert_allclose(P.q_star(P.two_step(), 0.9)[:2], [[0.9, 0.9], [1.0, 1.0]])
+    np.testing.assert_allclose(P.q_star(P.masked(), 0.9)[0], [0.9, 0.9])  # the illegal -10 is not bootstrapped
+
+
+def test_compiled_functions_refuse_silent_retraces():
+    """Batched loop functions are jitted per argument signature under chex.assert_max_traces(n=1):
+    a new signature compiles once; re-tracing a signature already compiled raises."""
+    from jaxsoccer.algos.loop import _Compiled
+
+    f = _Compiled(lambda x: x * 2.0, label="double")
+    np.testing.assert_allclose(f(jnp.ones(3)), 2.0)
+    f(jnp.ones(3))
+    f(jnp.ones(4))  # a new shape is a new signature: compiled once more, legitimately
+    assert f.compiled_count() == 2
+    for jf in f._by_sig.values():  # force jit to trace again for a signature it has seen
+        jf.clear_cache()
+    with pytest.raises(AssertionError, match="traced > 1 times"):
+        f(jnp.ones(3))
