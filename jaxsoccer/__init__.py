@@ -7,7 +7,18 @@
 """
 __version__ = "0.1.0"
 
+from jaxsoccer.parallel import configure_host_devices as _configure_host_devices
+
+_configure_host_devices()  # one JAX CPU device per core (see jaxsoccer.parallel; JAXSOCCER_CPU_DEVICES=1 opts out)
+
 from jaxsoccer.params import EnvConfig, EnvParams  # noqa: E402
 from jaxsoccer.registry import make, register, registered  # noqa: E402
+
+try:  # gymnasium ids jaxsoccer/HFO-<scenario>-v0
+    from jaxsoccer.wrappers.gymnasium import register_envs as _register_gym
+
+    _register_gym()
+except ImportError:  # pragma: no cover - gymnasium is a dependency, but keep the core importable
+    pass
 
 __all__ = ["make", "register", "registered", "EnvConfig", "EnvParams", "__version__"]

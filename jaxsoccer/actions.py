@@ -273,9 +273,17 @@ def _rank_slots(world, layout, i, teammates: bool):
     return jnp.argsort(d)
 
 
-def agent_commands(spec: ActionSpec, state, action, params, layout, key):
+# Behaviours cheap enough to compute densely for every game; the others run through sparse_cond
+# (only for the games whose agent chose them).
+DENSE_BEHAVIOURS = (NOOP, REORIENT, GO_TO_BALL, CATCH, MOVE_TO)
+
+
+def agent_commands(spec: ActionSpec, state, action, params, layout, key, *, dense: bool = False):
     """Commands for the controlled players: (physics.Commands over all P slots with NONE for the
-    others, ok (A,) = the success value of each agent's behaviour, HFO's last-action flag)."""
+    others, ok (A,) = the success value of each agent's behaviour, HFO's last-action flag).
+
+    ``dense=True`` computes every behaviour of the table for every game (differentiable mode);
+    otherwise the planners run only for the games whose agent chose them (``sparse_cond``)."""
     from jaxsoccer import skills
 
     world = state.world
@@ -284,58 +292,75 @@ def agent_commands(spec: ActionSpec, state, action, params, layout, key):
     P = layout.num_players
     if A == 0:
         return ph.Commands.none(P, world.pos.dtype), jnp.zeros((0,), bool)
-    ctx = skills.SkillContext.create(world, params, layout)
     sides = jnp.asarray(layout.side)[slots]
 
     if spec.mode == "low_level":
         t, p = action
         kind, power, angle, ok = jax.vmap(lambda i, a, q: low_level_command(world, params, i, a, q))(slots, jnp.asarray(t, jnp.int32), jnp.asarray(p, world.pos.dtype))
-    elif spec.mode == "any":
-        return _any_commands(spec, world, params, layout, ctx, slots, action)
-    elif spec.mode == "dash":
+        return _scatter(world, P, slots, kind, power, angle), ok
+    if spec.mode == "dash":
         a = jnp.clip(jnp.asarray(action, world.pos.dtype), -1.0, 1.0)
         q = jnp.zeros((A, 6), world.pos.dtype).at[:, 0].set(100.0 * a[:, 0]).at[:, 1].set(180.0 * a[:, 1])
         kind, power, angle, ok = jax.vmap(lambda i, q: low_level_command(world, params, i, jnp.int32(0), q))(slots, q)
-    else:
-        if spec.mode == "high_level":
-            entry = jnp.asarray(spec.table, jnp.int32)[jnp.asarray(action, jnp.int32)]  # (A, 2)
-            aid, arg = entry[:, 0], entry[:, 1]
-            xy = jnp.zeros((A, 2), world.pos.dtype)
-            speed = jnp.zeros((A,), world.pos.dtype)
-        elif spec.mode == "mid_level":
-            t, p = action
-            t = jnp.clip(jnp.asarray(t, jnp.int32), 0, 3)
-            p = jnp.asarray(p, world.pos.dtype)
-            aid = jnp.asarray(MID_TYPES, jnp.int32)[t]
-            arg = jnp.zeros((A,), jnp.int32)
-            pick = jnp.stack([p[:, 0:2], p[:, 3:5], p[:, 5:7], p[:, 3:5]], 1)[jnp.arange(A), t]
-            xy = denormalise_target(jnp.clip(pick, -1.0, 1.0), sides)
-            speed = jnp.clip(p[:, 2], 0.0, 3.0)
-        else:  # move_kick
-            a = jnp.clip(jnp.asarray(action, world.pos.dtype), -1.0, 1.0)
-            xy = denormalise_target(a[:, :2], sides)
-            speed = 1.5 * (a[:, 2] + 1.0)
-            kick = safe_norm(world.ball_pos[None, :] - world.pos[slots]) <= KICKABLE_HFO
-            aid = jnp.where(kick, KICK_TO, MOVE_TO).astype(jnp.int32)
-            arg = jnp.zeros((A,), jnp.int32)
-        used = sorted({a for a, _ in spec.table}) if spec.mode == "high_level" else (sorted(set(MID_TYPES)) if spec.mode == "mid_level" else [KICK_TO, MOVE_TO])
-
-        def one(i, a, k, target, spd):
-            mates = _rank_slots(world, layout, i, True)
-            opps = _rank_slots(world, layout, i, False)
-            branches = []
-            for b in used:
-                branches.append(_behaviour(skills, b, ctx, i, mates[k], opps[k], target, spd))
-            cmds = jnp.stack([jnp.stack([c.kind.astype(world.pos.dtype), c.power, c.angle, c.ok.astype(world.pos.dtype)]) for c in branches])
-            sel = jnp.argmax(jnp.asarray(used) == a)
-            c = cmds[sel]
-            return c[0].astype(jnp.int32), c[1], c[2], c[3] > 0.5
-
-        kind, power, angle, ok = jax.vmap(one)(slots, aid, arg, xy, speed)
+        return _scatter(world, P, slots, kind, power, angle), ok
+    ctx = skills.SkillContext.create(world, params, layout)
+    if spec.mode == "any":
+        return _any_commands(spec, world, params, layout, ctx, slots, action, dense)
+    if spec.mode == "high_level":
+        entry = jnp.asarray(spec.table, jnp.int32)[jnp.asarray(action, jnp.int32)]  # (A, 2)
+        aid, arg = entry[:, 0], entry[:, 1]
+        xy = jnp.zeros((A, 2), world.pos.dtype)
+        speed = jnp.zeros((A,), world.pos.dtype)
+        used = sorted({a for a, _ in spec.table})
+    elif spec.mode == "mid_level":
+        t, p = action
+        t = jnp.clip(jnp.asarray(t, jnp.int32), 0, 3)
+        p = jnp.asarray(p, world.pos.dtype)
+        aid = jnp.asarray(MID_TYPES, jnp.int32)[t]
+        arg = jnp.zeros((A,), jnp.int32)
+        pick = jnp.stack([p[:, 0:2], p[:, 3:5], p[:, 5:7], p[:, 3:5]], 1)[jnp.arange(A), t]
+        xy = denormalise_target(jnp.clip(pick, -1.0, 1.0), sides)
+        speed = jnp.clip(p[:, 2], 0.0, 3.0)
+        used = sorted(set(MID_TYPES))
+    else:  # move_kick
+        a = jnp.clip(jnp.asarray(action, world.pos.dtype), -1.0, 1.0)
+        xy = denormalise_target(a[:, :2], sides)
+        speed = 1.5 * (a[:, 2] + 1.0)
+        kick = safe_norm(world.ball_pos[None, :] - world.pos[slots]) <= KICKABLE_HFO
+        aid = jnp.where(kick, KICK_TO, MOVE_TO).astype(jnp.int32)
+        arg = jnp.zeros((A,), jnp.int32)
+        used = [KICK_TO, MOVE_TO]
+    outs = []
+    for k, slot in enumerate(layout.agent_slots):  # static loop: A is small, and the planners'
+        mates = _rank_slots(world, layout, slot, True)  # compaction must see the game batch axis
+        opps = _rank_slots(world, layout, slot, False)
+        outs.append(_dispatch(skills, ctx, slot, used, aid[k], (mates[arg[k]], opps[arg[k]], xy[k], speed[k]), dense))
+    kind, power, angle, ok = (jnp.stack(z) for z in zip(*outs))
     return _scatter(world, P, slots, kind, power, angle), ok
 
 
-def _any_commands(spec, world, params, layout, ctx, slots, action):
+def _dispatch(skills, ctx, slot, used, aid, args, dense):
+    """The command of behaviour ``aid`` (one of ``used``) for player ``slot`` (static)."""
+    from jaxsoccer.sparse import sparse_cond
+
+    dt = ctx.world.pos.dtype
+    none = lambda x: skills.BodyCmd.make(ph.NONE, 0.0, 0.0, False, dtype=dt)
+    kinds, pows, angs, oks = [], [], [], []
+    for b in used:
+        fn = lambda x, b=b: _behaviour(skills, b, x[0], slot, *x[1])
+        if b in DENSE_BEHAVIOURS:
+            c = fn((ctx, args))
+        else:
+            c = sparse_cond(aid == b, fn, none, (ctx, args), dense=dense)
+        kinds.append(c.kind.astype(jnp.int32))
+        pows.append(c.power.astype(dt))
+        angs.append(c.angle.astype(dt))
+        oks.append(c.ok)
+    sel = jnp.argmax(jnp.asarray(used) == aid)
+    return jnp.stack(kinds)[sel], jnp.stack(pows)[sel], jnp.stack(angs)[sel], jnp.stack(oks)[sel]
+
+
+def _any_commands(spec, world, params, layout, ctx, slots, action, dense=False):
     """HFO's whole vocabulary: low-level ids through the client conversions, the rest through the
     behaviours; PASS / MARK_PLAYER take the teammate's / opponent's unum as HFO does."""
     from jaxsoccer import skills
@@ -346,26 +371,19 @@ def _any_commands(spec, world, params, layout, ctx, slots, action):
     P = layout.num_players
     unum = jnp.asarray(layout.unum)
     side = jnp.asarray(layout.side)
-    A = slots.shape[0]
-
-    def one(i, a, q):
-        # low level: map HFO's (power, direction) parameter order into the 6-vector layout
+    behaviours = [b for b in ANY_ALLOWED if b > KICK]
+    outs = []
+    for k, i in enumerate(layout.agent_slots):
+        a, q = ids[k], prm[k]
         low_t = jnp.clip(jnp.where(a == KICK, 3, a), 0, 3)
         lq = jnp.stack([q[0], q[1], q[0], q[0], q[0], q[1]])
         lk, lp, la, lok = low_level_command(world, params, i, low_t, lq)
-        target = denormalise_target(jnp.clip(q[:2], -1.0, 1.0), side[i])
-        by_unum = lambda same: jnp.argmax((unum == jnp.round(q[0]).astype(jnp.int32)) & ((side == side[i]) == same) & (jnp.arange(P) != i))
-        mate, opp = by_unum(True), by_unum(False)
-        branches = [(b, _behaviour(skills, b, ctx, i, mate, opp, target, jnp.clip(q[2], 0.0, 3.0))) for b in ANY_ALLOWED if b > KICK and b != QUIT]
-        kinds = jnp.stack([c.kind.astype(jnp.int32) for _, c in branches])
-        pw = jnp.stack([c.power for _, c in branches])
-        an = jnp.stack([c.angle for _, c in branches])
-        okb = jnp.stack([c.ok for _, c in branches])
-        sel = jnp.argmax(jnp.asarray([b for b, _ in branches]) == a)
+        target = denormalise_target(jnp.clip(q[:2], -1.0, 1.0), layout.side[i])
+        by_unum = lambda same: jnp.argmax((unum == jnp.round(q[0]).astype(jnp.int32)) & ((side == layout.side[i]) == same) & (jnp.arange(P) != i))
+        hk, hp, ha, hok = _dispatch(skills, ctx, i, behaviours, a, (by_unum(True), by_unum(False), target, jnp.clip(q[2], 0.0, 3.0)), dense)
         is_low = a <= KICK
-        return (jnp.where(is_low, lk, kinds[sel]), jnp.where(is_low, lp, pw[sel]), jnp.where(is_low, la, an[sel]), jnp.where(is_low, lok, okb[sel]))
-
-    kind, power, angle, ok = jax.vmap(one)(slots, ids, prm)
+        outs.append((jnp.where(is_low, lk, hk), jnp.where(is_low, lp, hp), jnp.where(is_low, la, ha), jnp.where(is_low, lok, hok)))
+    kind, power, angle, ok = (jnp.stack(z) for z in zip(*outs))
     return _scatter(world, P, slots, kind, power, angle), ok
 
 

@@ -160,6 +160,8 @@ class AlgoConfig:
     frame_stack: int = _f(1, _at_least(1), "observations stacked per input (seed 001: 32, seed 002: 4)")
     bootstrap_on_truncation: bool = _f(False, None, "bootstrap through OUT_OF_TIME (papers: false)")
     adam_eps: float = _f(1e-8, _positive)
+    reward_scale: float = _f(1.0, _positive, "rewards are multiplied by this before the learner sees them "
+                             "(logged returns stay in env units); < 1 tames the +-1000 rewards of seeds 002 / 004")
     network: NetworkConfig = NetworkConfig()
     epsilon: EpsilonConfig = EpsilonConfig()
     success_replay: SuccessReplayConfig = SuccessReplayConfig()

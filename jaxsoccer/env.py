@@ -121,13 +121,19 @@ class SoccerEnv:
         act.validate(self.action_spec, action)
         k_npc, k_act, k_phys = jax.random.split(key, 3)
         lay = self.layout
-        cmd_a, ok = act.agent_commands(self.action_spec, state, action, params, lay, k_act)
+        cmd_a, ok = act.agent_commands(self.action_spec, state, action, params, lay, k_act, dense=self.cfg.differentiable)
         from jaxsoccer import npc
 
         cmd_n, npc_mem = npc.npc_commands(state, params, lay, self.cfg.offense_team, self.cfg.defense_team, k_npc)
         is_agent = jnp.asarray(lay.is_agent)
         cmd = jax.tree.map(lambda a, n: jnp.where(is_agent, a, n), cmd_a, cmd_n)
-        world = ph.step(state.world, cmd, params.physics, k_phys, collision_iters=self.cfg.collision_iters, differentiable=self.cfg.differentiable)
+        if self.cfg.rng == "fast":
+            from jaxsoccer.fastrng import uniforms
+
+            u = uniforms(k_phys, (lay.num_players + 1, ph.N_DRAWS), state.world.pos.dtype)
+            world = ph.step(state.world, cmd, params.physics, uniforms=u, collision_iters=self.cfg.collision_iters, differentiable=self.cfg.differentiable)
+        else:
+            world = ph.step(state.world, cmd, params.physics, k_phys, collision_iters=self.cfg.collision_iters, differentiable=self.cfg.differentiable)
         status, new = referee.analyse(state, world, params, lay)
         sides = [lay.side[s] for s in lay.agent_slots]
         terms, mem = rewards.compute(self.cfg.reward, state.reward_mem, world, status, lay.agent_slots, sides)
@@ -164,17 +170,27 @@ class SoccerEnv:
         }
 
     def step(self, key, state: EnvState, action, params: EnvParams):
-        """One cycle with same-step autoreset (see the module docstring)."""
+        """One cycle with same-step autoreset (see the module docstring). Under ``vmap`` only the
+        games whose trial ended spawn a new one (``sparse_cond``), with the same result as
+        computing the reset everywhere and selecting."""
+        from jaxsoccer.sparse import sparse_cond
+
         k_step, k_reset = jax.random.split(key)
         obs, new, reward, terminated, truncated, info = self.step_env(k_step, state, action, params)
         done = terminated | truncated
-        fresh = referee.start_trial(k_reset, new, params, self.layout)
-        fresh = self._trial_start_memory(fresh)
-        nxt = jax.tree.map(lambda a, b: jnp.where(done, a, b), fresh, new)
-        obs_n = self.observe(nxt)
-        obs_out = jnp.where(done, obs_n, obs)
+
+        def reset_branch(x):
+            k, st, _, _, prm = x
+            fresh = self._trial_start_memory(referee.start_trial(k, st, prm, self.layout))
+            return fresh, self.observe(fresh), self.action_mask(fresh)
+
+        def keep(x):
+            _, st, o, m, _ = x
+            return st, o, m
+
+        nxt, obs_out, mask = sparse_cond(done, reset_branch, keep, (k_reset, new, obs, info["final_action_mask"], params), dense=self.cfg.differentiable)
         info = dict(info)
-        info["action_mask"] = jnp.where(done, self.action_mask(nxt), info["final_action_mask"])
+        info["action_mask"] = mask
         return obs_out, nxt, reward, terminated, truncated, info
 
     def __repr__(self):

@@ -68,9 +68,11 @@ class EnvConfig:
     trials: int = -1  # HFO --trials: the facade reports SERVER_DOWN after this many (-1 never)
     frames: int = -1  # HFO --frames: likewise for total frames
     seed: int = -1  # HFO --seed: seeds the facade's key (-1: random); the functional API takes keys
-    frame_stack: int = 1  # pixel mode: frames per observation
     collision_iters: int = 10
     differentiable: bool = False
+    # random numbers of the physics noise: 'fast' (a counter-based hash of the step key, see
+    # jaxsoccer.fastrng) or 'threefry' (jax.random, several times costlier per step)
+    rng: str = "fast"
 
     def __post_init__(self):
         for f in ("offense_agents", "offense_npcs", "defense_agents", "defense_npcs"):
@@ -93,10 +95,9 @@ class EnvConfig:
         _choice("defense_team", self.defense_team, NPC_STYLES)
         if not self.fullstate:
             raise ValueError("EnvConfig.fullstate = False (noisy perception) is not implemented; only HFO's --fullstate perception is")
+        _choice("rng", self.rng, ("fast", "threefry"))
         if self.collision_iters < 1:
             raise ValueError(f"EnvConfig.collision_iters = {self.collision_iters} must be >= 1")
-        if self.frame_stack < 1:
-            raise ValueError(f"EnvConfig.frame_stack = {self.frame_stack} must be >= 1")
 
     @property
     def num_agents(self) -> int:
@@ -197,8 +198,8 @@ class EnvParams:
 
     def __post_init__(self):
         vals = [self.frames_per_trial, self.untouched_time, self.offense_on_ball, self.ball_x_min, self.ball_x_max, self.ball_y_min, self.ball_y_max]
-        if any(isinstance(v, jax.core.Tracer) for v in vals):
-            return
+        if any(isinstance(v, (jax.core.Tracer, bool, np.bool_)) for v in vals):
+            return  # traced, or a pytree of flags that JAX builds (e.g. batching masks)
         try:
             xs = [float(np.asarray(v)) for v in vals[3:]]
         except (TypeError, ValueError):

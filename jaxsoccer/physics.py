@@ -70,10 +70,13 @@ LEFT, RIGHT = 1, -1  # HFO: offense = left team (attacks +x), defense = right te
 
 # Number of uniform draws per object per step (one block per step, see ``_draws``).
 _N_DRAWS = 12
+N_DRAWS = _N_DRAWS
 
 
 def _is_concrete_number(v):
-    if isinstance(v, jax.core.Tracer):
+    # JAX rebuilds pytrees with other leaves (tracers, batching flags, sentinels): only concrete
+    # numbers are validated; booleans never are parameter values.
+    if isinstance(v, (jax.core.Tracer, bool, np.bool_)):
         return False
     try:
         np.asarray(v, dtype=np.float64)
@@ -733,12 +736,16 @@ def _decide(prob, outcome, u, use_key: bool):
 # ----------------------------------------------------------------------------------------- step
 
 
-def step(world: World, commands: Commands, params: PhysicsParams, key=None, *, collision_iters: int = 10, differentiable: bool = False) -> World:
+def step(world: World, commands: Commands, params: PhysicsParams, key=None, *, uniforms=None, collision_iters: int = 10, differentiable: bool = False) -> World:
     """Advance ``world`` by one simulator cycle (spec section 3) and return the new world.
 
     ``commands`` holds one body command per player (see :class:`Commands`). ``key=None`` gives a
     deterministic step; with a ``jax.random`` key the noise model and the random tackle/catch draws
     apply. ``collision_iters`` (static) is the cap of the collision loop (10 in rcssserver).
+
+    ``uniforms`` (optional, ``(P + 1, N_DRAWS)`` in [0, 1)) replaces the key: the step then uses
+    these numbers for every random draw (the noise model applies as with a key), so a caller can
+    supply a cheaper generator (``jaxsoccer.fastrng``).
 
     ``differentiable`` (static) selects how the collision loops run: ``False`` (default) stops them
     early as the server does (fast; forward-mode autodiff works), ``True`` runs them a fixed
@@ -748,9 +755,14 @@ def step(world: World, commands: Commands, params: PhysicsParams, key=None, *, c
     if commands.kind.shape != (P,):
         raise ValueError(f"commands.kind has shape {commands.kind.shape}; expected ({P},) for a world with {P} players")
     dt = world.pos.dtype
-    use_key = key is not None
+    use_key = key is not None or uniforms is not None
     N = P + 1  # objects: ball first, then players
-    u = _draws(key, N, dt) if use_key else jnp.zeros((N, _N_DRAWS), dt)
+    if uniforms is not None:
+        if uniforms.shape != (N, _N_DRAWS):
+            raise ValueError(f"uniforms has shape {uniforms.shape}; expected ({N}, {_N_DRAWS}) for {P} players")
+        u = jnp.asarray(uniforms, dt)
+    else:
+        u = _draws(key, N, dt) if use_key else jnp.zeros((N, _N_DRAWS), dt)
     up = u[1:]
     pp = lambda x: _per_player(x, P, dt)
 

@@ -204,7 +204,7 @@ class Trainer:
         new_mask = info["action_mask"] if self.has_mask else ones
         final_mask = _get(info, "final_action_mask", new_mask) if self.has_mask else ones
         bcast = lambda x: jnp.broadcast_to(x[:, None], (E, A))
-        row = B.Transition(obs=runner.stack[:, :, -1], action=stored, reward=reward,
+        row = B.Transition(obs=runner.stack[:, :, -1], action=stored, reward=reward * self.cfg.algo.reward_scale,
                            next_obs=info["final_obs"].astype(jnp.float32), terminated=bcast(term),
                            truncated=bcast(trunc), next_mask=final_mask, t=bcast(runner.t))
         buf = B.add(runner.buffer, jax.tree_util.tree_map(lambda x: x.reshape((E * A,) + x.shape[2:]), row))

@@ -1,0 +1,1 @@
+"""Wrappers: gymnasium adapters (jaxsoccer.wrappers.gymnasium)."""

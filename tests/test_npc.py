@@ -1,0 +1,114 @@
+"""Scripted players (jaxsoccer.npc): jit / vmap contract, agent slots, styles, and a short batched
+all-NPC 1v1 run that produces goals and captures."""
+import chex
+import jax
+import numpy as np
+import pytest
+
+from benchmarks.npc_baselines import make_game, wilson
+from jaxsoccer import npc
+from jaxsoccer import physics as ph
+from jaxsoccer import referee
+from jaxsoccer.params import EnvConfig, EnvParams, make_layout
+from jaxsoccer.state import CAPTURED_BY_DEFENSE, GOAL, IN_GAME
+
+PARAMS = EnvParams()
+
+
+@pytest.fixture(scope="module")
+def game_1v1():
+    """A compiled batched 1v1 all-NPC game step (shared by the tests below)."""
+    lay, prm, init, step = make_game(1, 1)
+    init_b = jax.jit(jax.vmap(init))
+    step_b = jax.jit(jax.vmap(step))
+    return lay, init_b, step_b
+
+
+def test_npc_commands_traces_once_and_vmaps():
+    lay = make_layout(EnvConfig(offense_agents=0, offense_npcs=1, defense_npcs=1))
+
+    @jax.jit
+    @chex.assert_max_traces(n=1)
+    def f(states, keys):
+        return jax.vmap(lambda s, k: npc.npc_commands(s, PARAMS, lay, "agent2d", "agent2d", k))(states, keys)
+
+    B = 256
+    s1 = jax.vmap(lambda k: referee.new_state(k, PARAMS, lay))(jax.random.split(jax.random.PRNGKey(0), B))
+    s2 = jax.vmap(lambda k: referee.new_state(k, PARAMS, lay))(jax.random.split(jax.random.PRNGKey(1), B))
+    c1, m1 = f(s1, jax.random.split(jax.random.PRNGKey(2), B))
+    c2, m2 = f(s2, jax.random.split(jax.random.PRNGKey(3), B))
+    assert c1.kind.shape == (B, 2) and m1.shape == (B, 2, 4)
+    assert isinstance(c1, ph.Commands)
+    assert np.all(np.isin(np.asarray(c2.kind), [ph.NONE, ph.DASH, ph.TURN, ph.KICK, ph.TACKLE, ph.CATCH]))
+    assert np.all(np.isfinite(np.asarray(c2.power))) and np.all(np.isfinite(np.asarray(c2.angle)))
+
+
+def test_agent_slots_get_none_and_passive_stands_still():
+    cfg = EnvConfig(offense_agents=0, offense_npcs=1, defense_agents=1, defense_npcs=1)
+    lay = make_layout(cfg)
+    st = referee.new_state(jax.random.PRNGKey(4), PARAMS, lay)
+    f = jax.jit(lambda s, k: npc.npc_commands(s, PARAMS, lay, "passive", "agent2d", k))
+    c, _ = f(st, jax.random.PRNGKey(5))
+    kind = np.asarray(c.kind)
+    assert kind[lay.agent_slots[0]] == ph.NONE  # the defense agent
+    assert np.all(kind[list(lay.offense_slots)] == ph.NONE)  # passive offense
+    assert kind[lay.goalie_slot] != ph.NONE  # the scripted goalie acts (moves to its position)
+
+
+def test_bad_style_names():
+    lay = make_layout(EnvConfig(offense_agents=0, offense_npcs=2, defense_npcs=1))
+    st = referee.new_state(jax.random.PRNGKey(0), PARAMS, lay)
+    with pytest.raises(ValueError, match="helios2013"):
+        npc.npc_commands(st, PARAMS, lay, "helios2013", "agent2d", None)
+    with pytest.raises(ValueError, match="need 1 or 2"):
+        npc.npc_commands(st, PARAMS, lay, ("agent2d", "agent2d", "random"), "agent2d", None)
+
+
+def test_short_batched_1v1_run_scores_and_captures(game_1v1):
+    lay, init_b, step_b = game_1v1
+    B, T = 96, 160
+    s = init_b(jax.random.split(jax.random.PRNGKey(7), B))
+    key = jax.random.PRNGKey(8)
+    statuses = []
+    for t in range(T):
+        key, k = jax.random.split(key)
+        s, status, _ = step_b(s, jax.random.split(k, B))
+        statuses.append(np.asarray(status))
+    st = np.stack(statuses)
+    assert np.sum(st == GOAL) > 0 and np.sum(st == CAPTURED_BY_DEFENSE) > 0
+    assert np.sum(st != IN_GAME) >= B // 2  # most games finished at least one trial
+
+
+def test_npc_memory_keeps_pending_kick_and_recovery_flag():
+    lay = make_layout(EnvConfig(offense_agents=0, offense_npcs=1, defense_npcs=1))
+    st = referee.new_state(jax.random.PRNGKey(0), PARAMS, lay)
+    w = st.world
+    # tired player: stamina below half -> recovery mode flag set in column 3
+    w = w.replace(stamina=w.stamina.at[0].set(3000.0))
+    st = st.replace(world=w)
+    _, mem = jax.jit(lambda s: npc.npc_commands(s, PARAMS, lay, "passive", "passive", None))(st)
+    assert float(mem[0, 3]) == 1.0 and float(mem[1, 3]) == 0.0
+    assert np.all(np.asarray(mem[:, :3]) == 0.0)
+
+
+def test_wilson_interval():
+    lo, hi = wilson(800, 1000)
+    assert lo < 0.8 < hi and abs((hi - lo) - 0.0496) < 0.002
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("off,dfn", [("handcoded", "handcoded"), ("random", "random"), ("agent2d,handcoded", "agent2d")])
+def test_styles_run_2v2(off, dfn):
+    lay, prm, init, step = make_game(2, 2, off, dfn)
+    B = 32
+    init_b = jax.jit(jax.vmap(init))
+    step_b = jax.jit(jax.vmap(step))
+    s = init_b(jax.random.split(jax.random.PRNGKey(0), B))
+    key = jax.random.PRNGKey(1)
+    done = 0
+    for _ in range(120):
+        key, k = jax.random.split(key)
+        s, status, _ = step_b(s, jax.random.split(k, B))
+        done += int(np.sum(np.asarray(status) != IN_GAME))
+    assert done > 0
+    assert np.all(np.isfinite(np.asarray(s.world.pos)))
