@@ -160,19 +160,40 @@ def run_scenario(name, episodes, batch=None, chunk=100, seed=0, offense_style="a
 
 
 def step_cost(name="2v2", batch=1024, steps=50, seed=0):
-    """games/s of one batched NPC step (npc_commands alone, and the whole game step), jitted scan."""
+    """games/s of one batched step, jitted scan of ``steps`` cycles: npc_commands alone (on a
+    freshly jittered state each cycle), physics.step alone, and the whole all-NPC game step
+    (npc_commands + physics + referee + autoreset). Median of 3 timed runs after compilation."""
     n_off, n_def = scenario(name)
     lay, prm, init, step = make_game(n_off, n_def)
     states = jax.jit(jax.vmap(init))(jax.random.split(jax.random.PRNGKey(seed), batch))
 
+    def jitter(states, k):
+        # a different state every step (tiny ball / player shifts), so that XLA cannot hoist the
+        # key-independent scripted-player computation out of the timing loop
+        d = jax.random.uniform(k, (batch, 2), states.world.pos.dtype, -0.3, 0.3)
+        w = states.world
+        return states.replace(world=w.replace(ball_pos=w.ball_pos + d, pos=w.pos + d[:, None, :]))
+
     @jax.jit
     def npc_only(states, key):
         def body(carry, k):
-            c, _ = jax.vmap(lambda s, kk: npc.npc_commands(s, prm, lay, "agent2d", "agent2d", kk))(states, jax.random.split(k, batch))
+            k1, k2 = jax.random.split(k)
+            c, _ = jax.vmap(lambda s, kk: npc.npc_commands(s, prm, lay, "agent2d", "agent2d", kk))(jitter(states, k1), jax.random.split(k2, batch))
             return carry + jnp.sum(c.power), None
 
         out, _ = jax.lax.scan(body, jnp.zeros(()), jax.random.split(key, steps))
         return out
+
+    @jax.jit
+    def physics_only(states, key):
+        def body(s, k):
+            k1, k2 = jax.random.split(k)
+            cmds = ph.Commands.make(ph.DASH, 50.0, 0.0, num_players=lay.num_players, dtype=s.world.pos.dtype)
+            w = jax.vmap(lambda w, kk: ph.step(w, cmds, prm.physics, kk))(s.world, jax.random.split(k2, batch))
+            return s.replace(world=w), None
+
+        s, _ = jax.lax.scan(body, states, jax.random.split(key, steps))
+        return jnp.sum(s.world.pos)
 
     @jax.jit
     def full(states, key):
@@ -184,7 +205,7 @@ def step_cost(name="2v2", batch=1024, steps=50, seed=0):
         return jnp.sum(s.world.pos)
 
     out = {}
-    for nm, fn in (("npc_commands", npc_only), ("game_step", full)):
+    for nm, fn in (("npc_commands", npc_only), ("physics_step", physics_only), ("game_step", full)):
         t0 = time.perf_counter()
         jax.block_until_ready(fn(states, jax.random.PRNGKey(1)))
         comp = time.perf_counter() - t0
@@ -207,7 +228,21 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="200 episodes, no step-cost measurement")
     ap.add_argument("--no-write", action="store_true")
     ap.add_argument("--cost", action="store_true", help="also measure the batched NPC step cost (2v2, batch 1024)")
+    ap.add_argument("--cost-only", action="store_true", help="only measure the step cost and update it in results/npc.json")
     a = ap.parse_args(argv)
+    if a.cost_only:
+        import json
+        import os
+
+        from benchmarks.common import RESULTS, machine_info, write_json
+
+        path = os.path.join(RESULTS, "npc.json")
+        payload = json.load(open(path)) if os.path.exists(path) else {"benchmark": "npc_baselines", "scenarios": {}}
+        payload["step_cost"] = step_cost()
+        payload["step_cost_machine"] = machine_info()
+        print("step cost (2v2, batch 1024):", {k: f"{v['games_per_s']:,.0f} games/s" for k, v in payload["step_cost"].items()})
+        print("wrote", write_json("npc.json", payload))
+        return
     eps = 200 if a.quick else a.episodes
     from benchmarks.common import machine_info, write_json
 

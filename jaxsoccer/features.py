@@ -543,11 +543,45 @@ def _agent_groups(layout):
     return groups
 
 
+OBS_SUBSETS = ("none", "seed001_defense", "seed004_14")
+
+
+def subset_indices(name: str, T: int, O: int) -> Tuple[int, ...]:
+    """Indices of a published subset of the high-level features (spec hfo.md section 2, variants):
+
+    * ``seed001_defense``: 10 + 3T + 2O + 1 entries -- 0..9, the T teammate-to-opponent distances,
+      the teammates' (x, y), the opponents' (x, y) and the last-action flag (seed 001's defender);
+    * ``seed004_14``: {0, 1, 2, 3, 4, 5, 9}, teammate goal opening, teammate-to-opponent distance,
+      pass opening, teammate (x, y), last action, stamina (14 entries for T = 1).
+    """
+    mates_xy = [10 + 3 * T + 3 * k + j for k in range(T) for j in (0, 1)]
+    last, stamina = 10 + 6 * T + 3 * O, 11 + 6 * T + 3 * O
+    if name == "seed001_defense":
+        opp_xy = [10 + 6 * T + 3 * k + j for k in range(O) for j in (0, 1)]
+        return tuple(range(10)) + tuple(range(10 + T, 10 + 2 * T)) + tuple(mates_xy) + tuple(opp_xy) + (last,)
+    if name == "seed004_14":
+        return (0, 1, 2, 3, 4, 5, 9) + tuple(range(10, 10 + 3 * T)) + tuple(mates_xy) + (last, stamina)
+    raise ValueError(f"unknown obs_subset {name!r}; choose one of {', '.join(OBS_SUBSETS)}")
+
+
+def _subset_of(cfg, layout, slot):
+    name = getattr(cfg, "obs_subset", "none")
+    if name == "none":
+        return None
+    if cfg.obs != "high_level":
+        raise ValueError(f"obs_subset = {name!r} selects high-level features; it needs obs = 'high_level', not {cfg.obs!r}")
+    return subset_indices(name, *team_sizes(layout, layout.side[slot]))
+
+
 def feature_sizes(cfg, layout) -> Tuple[int, ...]:
     """The HFO feature count of every controlled agent (``layout.agent_slots`` order)."""
     _check_obs(cfg)
     fn = high_level_size if cfg.obs == "high_level" else low_level_size
-    return tuple(fn(*team_sizes(layout, layout.side[s])) for s in layout.agent_slots)
+    sizes = []
+    for s in layout.agent_slots:
+        sub = _subset_of(cfg, layout, s)
+        sizes.append(len(sub) if sub is not None else fn(*team_sizes(layout, layout.side[s])))
+    return tuple(sizes)
 
 
 def feature_size(cfg, layout) -> int:
@@ -582,6 +616,9 @@ def observe(state, cfg, layout):
         else:
             fn = lambda s, o, side=side: low_level(world, layout, s, o, team=side, faithful_defense=cfg.faithful_defense_low_level)
         f = jax.vmap(fn)(jnp.asarray(slots, jnp.int32), ok[idx[0] : idx[-1] + 1]).astype(jnp.float32)
+        sub = _subset_of(cfg, layout, slots[0])
+        if sub is not None:
+            f = f[:, jnp.asarray(sub)]
         if f.shape[-1] < width:
             f = jnp.pad(f, ((0, 0), (0, width - f.shape[-1])))
         out.append(f)
@@ -621,6 +658,9 @@ def feature_bounds(cfg, layout):
         else:
             n = low_level_size(T, O)
             lo, hi = np.full(n, -1.0, np.float32), np.full(n, 1.0, np.float32)
+        sub = _subset_of(cfg, layout, s)
+        if sub is not None:
+            lo, hi = lo[list(sub)], hi[list(sub)]
         low[a, : lo.size] = lo
         high[a, : hi.size] = hi
     return low, high

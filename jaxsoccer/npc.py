@@ -132,7 +132,8 @@ def goalie(ctx, i):
     (intercept) when the ball's next position is within 8 m of the goal line and |y| < 10 (unless
     a teammate can kick it or an opponent reaches it >= 3 cycles sooner), when a shot is heading
     into the goal and we reach it first, or when our interception point is inside the penalty area
-    and we are not slower than the opponents by >= 2 cycles; (4) else the basic position."""
+    and we are not slower than the opponents by >= 2 cycles (all only when the intercept table has
+    a reachable point on the pitch); (4) else the basic position."""
     fr = ctx.frame(i)
     pp = ctx.pp
     w = ctx.world
@@ -149,7 +150,7 @@ def goalie(ctx, i):
     shot_in = sk._ball_to_own_goal(fr, pp.ball_decay) & (self_min <= opp_min) & ~mate_kick
     ipt = ctx.reach_pt[i] * fr.sign
     ipt_in = (ipt[0] <= -sk.PEN_X) & (jnp.abs(ipt[1]) <= sk.PEN_HW) & (self_min <= opp_min + 1) & ~mate_kick & (self_min < sk.K_REACH)
-    chase = danger | shot_in | ipt_in
+    chase = (danger | shot_in | ipt_in) & (self_min < sk.K_REACH)  # only with a reachable intercept
     catch_cmd = sk.catch(ctx, i)
     clear_tgt = jnp.stack([jnp.asarray(-20.0, b.dtype), jnp.where(b[1] >= 0, 25.0, -25.0)]) * fr.sign
     clear = sk.smart_kick(ctx, i, clear_tgt, pp.ball_speed_max, 0.5 * pp.ball_speed_max, 1)

@@ -52,6 +52,7 @@ class EnvConfig:
     defense_npcs: int = 0
     agent_play_goalie: bool = False
     obs: str = "high_level"
+    obs_subset: str = "none"  # high level only: 'seed001_defense' or 'seed004_14' (features.subset_indices)
     actions: str = "high_level"
     action_set: str = "hfo_offense"
     action_mask: bool = True  # legal-action masks of seed 004 for discrete offense sets
@@ -90,6 +91,7 @@ class EnvConfig:
         if self.agent_play_goalie and self.defense_agents < 1:
             raise ValueError("agent_play_goalie = True needs defense_agents >= 1")
         _choice("obs", self.obs, OBS_MODES)
+        _choice("obs_subset", self.obs_subset, ("none", "seed001_defense", "seed004_14"))
         _choice("actions", self.actions, ACTION_MODES)
         _choice("offense_team", self.offense_team, NPC_STYLES)
         _choice("defense_team", self.defense_team, NPC_STYLES)

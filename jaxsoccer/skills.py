@@ -206,8 +206,9 @@ class SkillContext:
 
     Per-player arrays are (P,) in slot order. ``reach`` is the intercept-table estimate (cycles a
     player needs to control the free-rolling ball, ``K_REACH`` when not within the horizon) and
-    ``reach_pt`` the ball position there (world frame). ``kickable`` is HFO's 1.03 m test,
-    ``srv_kickable`` the server's kickable area. ``memory`` is EnvState.npc_memory.
+    ``reach_pt`` the ball position there (world frame; only ball positions on the pitch count).
+    ``kickable`` is HFO's 1.03 m test, ``srv_kickable`` the server's kickable area. ``memory`` is
+    EnvState.npc_memory.
     """
 
     world: ph.World
@@ -288,7 +289,10 @@ def make_context(world: ph.World, params, layout, memory=None) -> SkillContext:
     in_own_pen = (own_pts[..., 0] <= -PEN_X) & (jnp.abs(own_pts[..., 1]) <= PEN_HW)
     radius = jnp.where(goalie_a[None, :] & in_own_pen, catch_reach(pp), (kick_area - HFO_KICK_BUFFER)[None, :])
     ok = reach_ok(kin, path[:, None, :], jnp.arange(K_REACH, dtype=dt)[:, None], radius)  # (K, P)
-    ok = ok & world.enabled[None, :]
+    # only ball positions on the pitch count (a ball over a line has left play: goal / out)
+    on_pitch = (jnp.abs(path[:, 0]) <= field.HALF_LENGTH) & (jnp.abs(path[:, 1]) <= field.HALF_WIDTH)
+    on_pitch = jnp.cumprod(on_pitch.astype(jnp.int32)) > 0  # once out, out (straight path)
+    ok = ok & world.enabled[None, :] & on_pitch[:, None]
     reach = jnp.where(jnp.any(ok, 0), jnp.argmax(ok, 0), K_REACH).astype(jnp.int32)
     reach_pt = path[jnp.minimum(reach, K_REACH - 1)]
     mem = jnp.zeros((P, 4), dt) if memory is None else memory

@@ -112,3 +112,48 @@ def test_styles_run_2v2(off, dfn):
         done += int(np.sum(np.asarray(status) != IN_GAME))
     assert done > 0
     assert np.all(np.isfinite(np.asarray(s.world.pos)))
+
+
+def _records(name):
+    import json
+    import os
+
+    path = os.path.join(os.path.dirname(__file__), "data", "conformance", "features", name)
+    return [json.loads(line) for line in open(path)]
+
+
+@pytest.mark.parametrize("fname,episode,start,checks", [("high_level_1v1_npc_goalie.jsonl", 0, 115, (117, 119, 121)), ("low_level_1v1_npc_goalie.jsonl", 0, 75, (77, 79, 81))])
+def test_goalie_follows_recorded_hfo_goalie(fname, episode, start, checks):
+    """Replays a shot recorded from the real HFO (agent2d goalie, 1v1): from the recorded state
+    after the kick our goalie (noise off) must move like the real one (a lateral back-dash slide
+    along its line), within 0.35 m at the recorded cycles."""
+    recs = {(r["episode"], r["cycle"]): r for r in _records(fname)}
+
+    def split(r):
+        a = [p for p in r["players"] if p["is_agent"]][0]
+        g = [p for p in r["players"] if p["goalie"]][0]
+        return a, g
+
+    r0 = recs[(episode, start)]
+    a, g = split(r0)
+    lay = make_layout(EnvConfig(offense_agents=0, offense_npcs=1, defense_npcs=1))
+    side, unum, goalie, _ = lay.arrays()
+    w = ph.new_world(2, side=side, unum=unum, goalie=goalie, dtype=np.float32)
+    w = ph.place(w, np.array([[a["x"], a["y"]], [g["x"], g["y"]]], np.float32), ball_pos=np.array([r0["ball"]["x"], r0["ball"]["y"]], np.float32), ball_vel=np.array([r0["ball"]["vx"], r0["ball"]["vy"]], np.float32), body=np.radians([a["body_deg"], g["body_deg"]]).astype(np.float32))
+    w = w.replace(vel=np.array([[a["vx"], a["vy"]], [g["vx"], g["vy"]]], np.float32))
+
+    @jax.jit
+    def step(w):
+        from jaxsoccer import skills as sk
+
+        c = npc.goalie(sk.SkillContext.create(w, PARAMS, lay), 1)
+        cmds = ph.Commands.make(np.array([0, 0]), 0.0, 0.0, dtype=np.float32)
+        cmds = cmds.replace(kind=cmds.kind.at[1].set(c.kind), power=cmds.power.at[1].set(c.power), angle=cmds.angle.at[1].set(c.angle))
+        return ph.step(w, cmds, PARAMS.physics)
+
+    for t in range(start, max(checks) + 1):
+        if t in checks:
+            _, g = split(recs[(episode, t)])
+            err = float(np.hypot(float(w.pos[1, 0]) - g["x"], float(w.pos[1, 1]) - g["y"]))
+            assert err < 0.35, (t, err)
+        w = step(w)
