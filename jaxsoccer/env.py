@@ -124,7 +124,7 @@ class SoccerEnv:
         cmd_a, ok = act.agent_commands(self.action_spec, state, action, params, lay, k_act, dense=self.cfg.differentiable)
         from jaxsoccer import npc
 
-        cmd_n, npc_mem = npc.npc_commands(state, params, lay, self.cfg.offense_team, self.cfg.defense_team, k_npc)
+        cmd_n, npc_mem = npc.npc_commands(state, params, lay, self.cfg.offense_team, self.cfg.defense_team, k_npc, dense=self.cfg.differentiable)
         is_agent = jnp.asarray(lay.is_agent)
         cmd = jax.tree.map(lambda a, n: jnp.where(is_agent, a, n), cmd_a, cmd_n)
         if self.cfg.rng == "fast":

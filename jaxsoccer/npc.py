@@ -371,12 +371,16 @@ def onball_slot(ctx):
     return s, ctx.npc[s] & ctx.kickable[s]
 
 
-def npc_commands(state, params, layout, offense_style="agent2d", defense_style="agent2d", key=None):
+def npc_commands(state, params, layout, offense_style="agent2d", defense_style="agent2d", key=None, *, dense: bool = False):
     """Body commands of every scripted player for one cycle (see the module docstring).
 
     Returns (physics.Commands over all P slots, NONE for the controlled agents; new npc_memory
     (P, 4)). ``key``: a jax.random key (the random styles draw from it); None = all draws 0.5.
+    ``dense=True`` computes the on-ball planners in every game instead of only where a scripted
+    player has the ball (same result; for reverse-mode autodiff through the step).
     """
+    from jaxsoccer.sparse import sparse_cond
+
     world = state.world
     dt = world.pos.dtype
     P = layout.num_players
@@ -404,24 +408,39 @@ def npc_commands(state, params, layout, offense_style="agent2d", defense_style="
     onb_styles = sorted({off_st[s] for s in movers})
     if onb_styles:
         i_star, on = onball_slot(ctx)
-        by_style = {"agent2d": lambda: agent2d_onball(ctx, i_star, 1), "handcoded": lambda: handcoded_onball(ctx, i_star, 1), "random": lambda: random_onball(ctx, i_star, u[i_star], 1)}
-        outs = [by_style[s]() for s in onb_styles]
-        if len(outs) == 1:
-            oc, intent = outs[0]
-        else:
-            sid = jnp.asarray(np.array([onb_styles.index(off_st[s]) if s in off_st and off_st[s] in onb_styles else 0 for s in range(P)], np.int32))[i_star]
-            oc = sk.first_of([(sid == j, c) for j, (c, _) in enumerate(outs[:-1])], outs[-1][0])
-            intent = outs[-1][1]
-            for j in range(len(outs) - 2, -1, -1):
-                intent = jnp.where(sid == j, outs[j][1], intent)
-        # a pending second kick (spec 7.1 step 3: continue the intention) wins over re-planning
-        pend_speed = ctx.memory[i_star, 0]
-        pending = (pend_speed > 0) & ~ctx.frozen[i_star]
-        cont = sk.smart_kick(ctx, i_star, ctx.memory[i_star, 1:3], pend_speed, 0.9 * pend_speed, 1)
-        oc = sk.select(pending, cont, oc)
-        intent = jnp.where(pending, 0.0, intent)
         style_ok = jnp.asarray(np.array([s in off_st and off_st[s] != "passive" for s in range(P)]))[i_star]
         use = on & style_ok
+        sid_table = jnp.asarray(np.array([onb_styles.index(off_st[s]) if s in off_st and off_st[s] in onb_styles else 0 for s in range(P)], np.int32))
+
+        def onball(x):
+            c, i_s, uu = x
+            by_style = {"agent2d": lambda: agent2d_onball(c, i_s, 1), "handcoded": lambda: handcoded_onball(c, i_s, 1), "random": lambda: random_onball(c, i_s, uu[i_s], 1)}
+            outs = [by_style[st]() for st in onb_styles]
+            if len(outs) == 1:
+                oc, intent = outs[0]
+            else:
+                sid = sid_table[i_s]
+                oc = sk.first_of([(sid == j, cc) for j, (cc, _) in enumerate(outs[:-1])], outs[-1][0])
+                intent = outs[-1][1]
+                for j in range(len(outs) - 2, -1, -1):
+                    intent = jnp.where(sid == j, outs[j][1], intent)
+            # a pending second kick (spec 7.1 step 3: continue the intention) wins over re-planning
+            pend_speed = c.memory[i_s, 0]
+            pending = (pend_speed > 0) & ~c.frozen[i_s]
+            cont = sk.smart_kick(c, i_s, c.memory[i_s, 1:3], pend_speed, 0.9 * pend_speed, 1)
+            oc = sk.select(pending, cont, oc)
+            intent = jnp.where(pending, 0.0, intent)
+            return oc, intent
+
+        x = (ctx, i_star, u)
+        shapes = jax.eval_shape(onball, x)
+
+        def idle(x):
+            return jax.tree.map(lambda sd: jnp.zeros(sd.shape, sd.dtype), shapes)
+
+        # the on-ball planners (shot, passes, dribbles) run only in the games that have a scripted
+        # offense player on the ball (sparse_cond: exact, cost proportional to those games)
+        oc, intent = sparse_cond(use, onball, idle, x, dense=dense)
         kind = jnp.where(use, kind.at[i_star].set(oc.kind), kind)
         power = jnp.where(use, power.at[i_star].set(oc.power), power)
         angle = jnp.where(use, angle.at[i_star].set(oc.angle), angle)

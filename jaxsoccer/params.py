@@ -93,8 +93,14 @@ class EnvConfig:
         _choice("obs", self.obs, OBS_MODES)
         _choice("obs_subset", self.obs_subset, ("none", "seed001_defense", "seed004_14"))
         _choice("actions", self.actions, ACTION_MODES)
-        _choice("offense_team", self.offense_team, NPC_STYLES)
-        _choice("defense_team", self.defense_team, NPC_STYLES)
+        for team, value in (("offense_team", self.offense_team), ("defense_team", self.defense_team)):
+            # one style for the whole team, or a comma-separated style per scripted player
+            parts = [p.strip() for p in str(value).split(",")]
+            for p in parts:
+                _choice(team, p, NPC_STYLES)
+            n_npc = self.offense_npcs if team == "offense_team" else self.defense_npcs
+            if len(parts) > 1 and len(parts) != n_npc:
+                raise ValueError(f"EnvConfig.{team} = {value!r} lists {len(parts)} styles for {n_npc} scripted player(s); give one style, or one per scripted player")
         if not self.fullstate:
             raise ValueError("EnvConfig.fullstate = False (noisy perception) is not implemented; only HFO's --fullstate perception is")
         _choice("rng", self.rng, ("fast", "threefry"))

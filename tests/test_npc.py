@@ -1,6 +1,7 @@
 """Scripted players (jaxsoccer.npc): jit / vmap contract, agent slots, styles, and a short batched
 all-NPC 1v1 run that produces goals and captures."""
 import chex
+import jax.numpy as jnp
 import jax
 import numpy as np
 import pytest
@@ -157,3 +158,25 @@ def test_goalie_follows_recorded_hfo_goalie(fname, episode, start, checks):
             err = float(np.hypot(float(w.pos[1, 0]) - g["x"], float(w.pos[1, 1]) - g["y"]))
             assert err < 0.35, (t, err)
         w = step(w)
+
+
+def test_sparse_onball_planning_equals_dense():
+    """sparse_cond runs the on-ball planners only where a scripted player has the ball; the
+    commands must equal the dense computation exactly, over a batch of mid-game states."""
+    import jaxsoccer
+    from jaxsoccer import npc as npc_mod
+
+    env, params = jaxsoccer.make("2v2", offense_on_ball=1)  # the scripted teammate (unum 7) starts on the ball
+    keys = jax.random.split(jax.random.PRNGKey(5), 32)
+    _, s = jax.vmap(env.reset, in_axes=(0, None))(keys, params)
+    # half the games keep the ball at the scripted player's feet, the other half move it away
+    away = jnp.arange(32) % 2 == 1
+    ball = jnp.where(away[:, None], s.world.ball_pos + jnp.array([6.0, 3.0]), s.world.ball_pos)
+    s = s.replace(world=s.world.replace(ball_pos=ball))
+    lay = env.layout
+    f = lambda dense: jax.jit(jax.vmap(lambda st, k: npc_mod.npc_commands(st, params, lay, "agent2d", "agent2d", k, dense=dense)))(s, keys)
+    (cs, ms), (cd, md) = f(False), f(True)
+    on = jax.vmap(lambda st: npc_mod.onball_slot(npc_mod.sk.SkillContext.create(st.world, params, lay, st.npc_memory))[1])(s)
+    assert int(jnp.sum(on)) > 0 and int(jnp.sum(~on)) > 0  # both kinds of games are in the batch
+    for a, b in zip(jax.tree.leaves((cs, ms)), jax.tree.leaves((cd, md))):
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
