@@ -66,6 +66,7 @@ def main(argv=None):
     ap.add_argument("--batches", default=None)
     ap.add_argument("--obs", default="high_level")
     ap.add_argument("--steps", type=int, default=1000)
+    ap.add_argument("--out", default=None, help="result file name under benchmarks/results (default env.json, env_quick.json with --quick)")
     a = ap.parse_args(argv)
     scen = a.scenarios.split(",")
     batches = [int(b) for b in a.batches.split(",")] if a.batches else ([1024] if a.quick else [1, 64, 1024, 8192, 16384])
@@ -91,7 +92,7 @@ def main(argv=None):
         loop = python_loop(env, params, 200 if a.quick else 1000)
         rows.append(dict(scenario=name, obs=a.obs, players=P, batch=1, devices="python loop", env_steps_per_s={"median": loop}))
         print(f"{name:5s} python loop over one env: {loop:,.0f} env-steps/s", flush=True)
-    out = write_json("env.json" if not a.quick else "env_quick.json", {"benchmark": "env_throughput", "machine": machine_info(), "results": rows})
+    out = write_json(a.out or ("env.json" if not a.quick else "env_quick.json"), {"benchmark": "env_throughput", "machine": machine_info(), "results": rows})
     print("wrote", out)
     return rows
 

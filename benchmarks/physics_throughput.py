@@ -70,7 +70,7 @@ def main(argv=None):
                 row = dict(players=P, noise=noise, batch=B, steps=T, world_steps_per_s=r, compile_s=t["compile_s"], run_s=t["median_s"])
                 rows.append(row)
                 print(f"players={P:2d} noise={int(noise)} B={B:6d} T={T:5d}  {r['median']:12,.0f} world-steps/s  (min {r['min']:,.0f}, max {r['max']:,.0f}; compile {t['compile_s']:.1f} s)", flush=True)
-    path = write_json("physics.json", {"benchmark": "physics_throughput", "machine": machine_info(), "results": rows})
+    path = write_json("physics_quick.json" if a.quick else "physics.json", {"benchmark": "physics_throughput", "machine": machine_info(), "results": rows})
     print("wrote", path)
 
 

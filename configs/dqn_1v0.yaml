@@ -6,9 +6,11 @@
 #    the paper's unclipped +1000 makes Q-targets of order 1000 that Adam approaches slowly;
 #    reported returns stay in the paper's units;
 #  - 32 vectorised envs, replay 120,000 (seed 002), lr 1e-3 (seed 002: 2e-3 with its CNN).
+# No legal-action masks (seed 002 had none): with seed 004's masks a random policy already scores
+# ~98 % here (MOVE is never chosen with the ball), without them ~59 % (HFO's random baseline: 41 %).
 env:
   scenario: 1v0
-  overrides: {obs: high_level, actions: high_level, action_set: seed002, reward: seed002}
+  overrides: {obs: high_level, actions: high_level, action_set: seed002, action_mask: false, reward: seed002}
 algo:
   name: dqn
   gamma: 0.99

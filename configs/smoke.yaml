@@ -2,7 +2,7 @@
 # (env, learner, checkpoints, evaluation, outputs) end to end in well under a minute on a laptop.
 env:
   scenario: 1v0
-  overrides: {action_set: seed002, reward: seed002}
+  overrides: {action_set: seed002, action_mask: false, reward: seed002}
 algo:
   name: dqn
   gamma: 0.99

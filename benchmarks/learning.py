@@ -1,0 +1,142 @@
+"""Learning results: run the paper configs at CPU-sized budgets and report, per config, the env
+steps, wall time on this machine, the final greedy goal rate (or defense success rate) with its
+95% CI over seeds and episodes, next to the paper's number and the scripted-NPC baseline.
+
+    python -m benchmarks.learning [--configs dqn_1v0,ddqn_1v1] [--quick] [--runs DIR]
+
+Writes benchmarks/results/learning.json (merged with earlier results for configs not rerun) and
+prints a Markdown table for the README. Each run goes through ``python -m jaxsoccer.train`` in a
+subprocess (its own compile, as a user would run it); run folders go to ``--runs``.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+from benchmarks.common import RESULTS, machine_info, write_json
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(HERE)
+
+# config -> (what it is compared with, paper figure, scripted baseline: (scenario, kind), target)
+CONFIGS = {
+    "dqn_1v0": ("DQN, 1v0, seed 002 actions", "seed 002: 98.45 %", ("1v0", "goal"), ("goal_rate", 0.95)),
+    "ddqn_1v1": ("Double DQN, 1v1 vs scripted keeper", "seed 002: 66.7 %", ("1v1", "goal"), ("goal_rate", "baseline")),
+    "dqn_2v2": ("DQN 256-64, 2v2, agent + scripted mate", "seed 004: ~45 % (full state)", ("2v2", "goal"), None),
+    "dqn_3v3": ("DQN 256-64, 3v3, agent + 2 scripted mates", "seed 004: ~27 % (full state)", ("3v3", "goal"), None),
+    "defense_dqn": ("DQN defender, defense_1v2", "seed 001 DQN 110k: 51-76 %", ("1v2", "defense"), None),
+    "defense_dueling_ddqn": ("Dueling DDQN defender, defense_1v2", "seed 001 DDQN 110k: 63-84 %", ("1v2", "defense"), None),
+    "defense_ddpg": ("DDPG (argmax) defender, defense_1v2", "seed 001 DDPG 110k: 70-95 %", ("1v2", "defense"), ("defense_success_rate", "baseline")),
+    "pddpg_1v0": ("P-DDPG (low-level DASH/TURN/TACKLE/KICK), 1v0", "Hausknecht & Stone: scores reliably", ("1v0", "goal"), None),
+}
+
+
+def npc_baseline(scenario, kind):
+    path = os.path.join(RESULTS, "npc.json")
+    if not os.path.exists(path):
+        return None
+    with open(path) as f:
+        sc = json.load(f)["scenarios"].get(scenario)
+    if sc is None:
+        return None
+    return sc["goal_rate"] if kind == "goal" else 1.0 - sc["goal_rate"]
+
+
+def run_one(name, runs_dir, quick):
+    cfg = os.path.join(ROOT, "configs", f"{name}.yaml")
+    out = os.path.join(runs_dir, name)
+    cmd = [sys.executable, "-m", "jaxsoccer.train", "--config", cfg, "--out", out, "--force", "--no-progress"]
+    if quick:
+        cmd += ["--set", "train.total_env_steps=20000", "--set", "train.chunk_env_steps=10000", "--set", "train.eval_episodes=200", "--set", "train.seeds=1"]
+    t0 = time.time()
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    wall = time.time() - t0
+    if proc.returncode != 0:
+        return {"config": name, "error": (proc.stderr or proc.stdout)[-2000:], "wall_s": wall}
+    with open(os.path.join(out, "eval.json")) as f:
+        ev = json.load(f)
+    with open(os.path.join(out, "run.json")) as f:
+        run = json.load(f)
+    what, paper, (bscen, bkind), target = CONFIGS[name]
+    metric = "defense_success_rate" if bkind == "defense" else "goal_rate"
+    value = ev.get(metric)
+    ci = ev.get(f"{metric}_ci95")
+    base = npc_baseline(bscen, bkind)
+    row = {
+        "config": name,
+        "what": what,
+        "metric": metric,
+        "value": value,
+        "ci95": ci,
+        "episodes": ev.get("episodes"),
+        "seeds": run.get("seeds"),
+        "env_steps_per_seed": run.get("total_env_steps_per_seed"),
+        "env_steps_total": (run.get("total_env_steps_per_seed") or 0) * (run.get("seeds") or 1),
+        "wall_s": round(wall, 1),
+        "train_loop_s": run.get("train_loop_s"),
+        "paper": paper,
+        "npc_baseline": base,
+        "quick": quick,
+    }
+    if target is not None:
+        tm, tv = target
+        thr = base if tv == "baseline" else tv
+        row["target"] = f"{tm} >= {thr:.3f}" if thr is not None else None
+        row["target_met"] = bool(value is not None and thr is not None and value >= thr)
+    return row
+
+
+def table(rows):
+    lines = [
+        "| config | setting | env steps (x seeds) | wall time | greedy result (95% CI) | paper | scripted baseline |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in rows:
+        if "error" in r:
+            lines.append(f"| {r['config']} | failed | | {r['wall_s']:.0f} s | | | |")
+            continue
+        ci = r["ci95"] or [float("nan"), float("nan")]
+        label = "defense success" if r["metric"] == "defense_success_rate" else "goals"
+        met = "" if "target_met" not in r else (" (target met)" if r["target_met"] else " (target missed)")
+        base = "" if r["npc_baseline"] is None else f"{100 * r['npc_baseline']:.1f} %"
+        lines.append(
+            f"| {r['config']} | {r['what']} | {r['env_steps_per_seed']:,} x {r['seeds']} | {r['wall_s'] / 60:.1f} min | "
+            f"{label} {100 * r['value']:.1f} % ({100 * ci[0]:.1f}-{100 * ci[1]:.1f}){met} | {r['paper']} | {base} |"
+        )
+    return "\n".join(lines)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--configs", default=",".join(CONFIGS))
+    ap.add_argument("--quick", action="store_true", help="tiny budgets: checks that every config runs")
+    ap.add_argument("--runs", default=os.path.join(RESULTS, "runs"))
+    a = ap.parse_args(argv)
+    names = [n for n in a.configs.split(",") if n]
+    bad = [n for n in names if n not in CONFIGS]
+    if bad:
+        ap.error(f"unknown config(s) {bad}; choose from {', '.join(CONFIGS)}")
+    os.makedirs(a.runs, exist_ok=True)
+    out_name = "learning_quick.json" if a.quick else "learning.json"
+    prev = {}
+    path = os.path.join(RESULTS, out_name)
+    if os.path.exists(path):
+        with open(path) as f:
+            prev = {r["config"]: r for r in json.load(f).get("results", [])}
+    for n in names:
+        print(f"== {n}", flush=True)
+        r = run_one(n, a.runs, a.quick)
+        prev[n] = r
+        print(json.dumps(r), flush=True)
+    rows = [prev[n] for n in CONFIGS if n in prev]
+    write_json(out_name, {"benchmark": "learning", "machine": machine_info(), "results": rows})
+    print(table(rows))
+    return rows
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,225 @@
+"""The benchmark suite: one command runs every benchmark, each in its own subprocess (so that peak
+memory is per benchmark and compile caches do not leak between them), then writes
+``benchmarks/results/SUMMARY.md`` with tables and ``throughput.png`` (throughput against batch size).
+
+    python -m benchmarks.run            # the full suite (tens of minutes on 2 cores)
+    python -m benchmarks.run --quick    # one batch size, one scenario per family, one seed (< 3 min)
+
+Benchmarks: physics-only (physics_throughput), env per scenario and observation mode
+(env_throughput), scripted-only games (npc_baselines --cost-only), end-to-end training
+(train_throughput), and the calibration workloads (calibration: point-mass toy, gymnax CartPole
+when installed). Every figure is the median of >= 3 timed runs after a warm-up, with min and max;
+compile time is reported apart. Ratios to the point-mass toy measured in the same run are given
+because absolute numbers on a shared machine drift.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+
+from benchmarks.common import RESULTS, machine_info, write_json
+
+ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+
+# name -> (module, full args, quick args, result file (full), result file (quick))
+SUITE = {
+    "calibration": ("benchmarks.calibration", [], ["--quick"], "calibration.json", "calibration_quick.json"),
+    "physics": ("benchmarks.physics_throughput", [], ["--quick"], "physics.json", "physics_quick.json"),
+    "env_high": ("benchmarks.env_throughput", ["--scenarios", "1v0,1v1,2v2,3v3,4v5"], ["--quick", "--scenarios", "1v1"], "env.json", "env_quick.json"),
+    "env_low": ("benchmarks.env_throughput", ["--scenarios", "1v1,2v2", "--obs", "low_level", "--batches", "1024,8192", "--out", "env_low.json"], None, "env_low.json", None),
+    "env_pixels": ("benchmarks.env_throughput", ["--scenarios", "1v0,1v1", "--obs", "pixels", "--batches", "256,1024", "--out", "env_pixels.json"], None, "env_pixels.json", None),
+    "npc": ("benchmarks.npc_baselines", ["--cost-only"], ["--cost-only"], "npc.json", "npc.json"),
+    "train": ("benchmarks.train_throughput", [], ["--quick"], "train.json", "train_quick.json"),
+}
+
+_CHILD = (
+    "import json, resource, runpy, sys, time\n"
+    "mod, out = sys.argv[1], sys.argv[2]\n"
+    "sys.argv = [mod] + sys.argv[3:]\n"
+    "t = time.time()\n"
+    "try:\n"
+    "    runpy.run_module(mod, run_name='__main__')\n"
+    "finally:\n"
+    "    json.dump({'peak_rss_mb': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024, 'wall_s': time.time() - t}, open(out, 'w'))\n"
+)
+
+
+def run_child(module, args):
+    side = os.path.join(RESULTS, f".mem_{module.split('.')[-1]}_{os.getpid()}.json")
+    cmd = [sys.executable, "-c", _CHILD, module, side] + list(args)
+    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+    mem = {}
+    if os.path.exists(side):
+        with open(side) as f:
+            mem = json.load(f)
+        os.remove(side)
+    return proc.returncode, proc.stdout, proc.stderr, mem
+
+
+def _load(name):
+    path = os.path.join(RESULTS, name)
+    if name and os.path.exists(path):
+        with open(path) as f:
+            return json.load(f)
+    return None
+
+
+def _fmt(x):
+    return "" if x is None else f"{x:,.0f}"
+
+
+def summary(quick, mem):
+    pick = (lambda full, q: q) if quick else (lambda full, q: full)
+    lines = ["# Benchmark summary", ""]
+    m = machine_info()
+    lines += [f"Machine: {m['cpu']}, {m['cores']} cores, jax {m['jax']} ({m['backend']}, {m['devices']} devices), XLA_FLAGS={m['xla_flags']!r}; {m['date']}.", ""]
+    lines += ["Every figure: median of >= 3 timed runs after a warm-up (min-max in brackets); compile time apart.", ""]
+    cal = _load(pick("calibration.json", "calibration_quick.json"))
+    toy = {}
+    if cal:
+        r = cal["results"]
+        lines += ["## Calibration (same process and device configuration)", "", "| workload | env-steps/s | compile s |", "|---|---|---|"]
+        for k, v in (r.get("pointmass_toy") or {}).items():
+            toy[k] = v["median"]
+            lines.append(f"| point-mass toy, batch {r['batch']}, {k} | {_fmt(v['median'])} [{_fmt(v['min'])}-{_fmt(v['max'])}] | {v['compile_s']:.1f} |")
+        gc = r.get("gymnax_cartpole") or {}
+        lines.append(f"| gymnax CartPole, batch {r['batch']} | " + (gc["skipped"] + " | |" if "skipped" in gc else f"{_fmt(gc['median'])} | {gc['compile_s']:.1f} |"))
+        if r.get("calib"):
+            lines.append(f"| calib.py: 20 matmuls {r['calib']['calib_matmul_ms']} ms, 1e6 Python adds {r['calib']['calib_py_ms']} ms | | |")
+        lines.append("")
+    toy_best = max(toy.values()) if toy else None
+    ph = _load(pick("physics.json", "physics_quick.json"))
+    if ph:
+        lines += ["## Physics only (`physics.step` in a jitted scan, random commands)", "", "| players | noise | batch | world-steps/s | compile s |", "|---|---|---|---|---|"]
+        for r in ph["results"]:
+            w = r["world_steps_per_s"]
+            lines.append(f"| {r['players']} | {'on' if r['noise'] else 'off'} | {r['batch']} | {_fmt(w['median'])} [{_fmt(w['min'])}-{_fmt(w['max'])}] | {r['compile_s']:.1f} |")
+        lines.append("")
+    for fname, title in ((pick("env.json", "env_quick.json"), "high-level features"), (None if quick else "env_low.json", "low-level features"), (None if quick else "env_pixels.json", "pixels")):
+        ev = _load(fname) if fname else None
+        if not ev:
+            continue
+        lines += [f"## Environment, {title} (scripted NPCs, random legal actions)", "", "| scenario | batch | devices | env-steps/s | x toy (same devices) | compile s |", "|---|---|---|---|---|---|"]
+        for r in ev["results"]:
+            e = r["env_steps_per_s"]
+            ratio = ""
+            if r["devices"] in toy:
+                ratio = f"{e['median'] / toy[r['devices']]:.3f}"
+            comp = f"{r['compile_s']:.1f}" if "compile_s" in r else ""
+            rng = f" [{_fmt(e['min'])}-{_fmt(e['max'])}]" if "min" in e else ""
+            lines.append(f"| {r['scenario']} | {r['batch']} | {r['devices']} | {_fmt(e['median'])}{rng} | {ratio} | {comp} |")
+        lines.append("")
+    npc = _load("npc.json")
+    if npc and npc.get("step_cost"):
+        sc = npc["step_cost"]
+        length = (npc.get("scenarios", {}).get("2v2") or {}).get("mean_length")
+        lines += ["## Scripted-only games (2v2, agent2d vs agent2d, physics noise on)", "", "| part | games-steps/s (batch %d) | episodes/s |" % sc["game_step"]["batch"], "|---|---|---|"]
+        for k, v in sc.items():
+            eps = f"{v['games_per_s'] / length:,.0f}" if (length and k == "game_step") else ""
+            lines.append(f"| {k} | {_fmt(v['games_per_s'])} | {eps} |")
+        lines += ["", f"(episodes/s = game-steps/s / mean episode length {length:.1f} cycles from npc.json; real HFO: about 25 scripted 1v1 episodes/s)" if length else "", ""]
+    tr = _load(pick("train.json", "train_quick.json"))
+    if tr:
+        lines += ["## End-to-end training (1v0, compiled loop)", "", "| learner | seeds | env-steps/s | updates/s | compile + first chunk s |", "|---|---|---|---|---|"]
+        for r in tr["results"]:
+            lines.append(f"| {r['variant']} | {r['seeds']} | {_fmt(r['env_steps_per_s'])} | {_fmt(r['updates_per_s'])} | {r['compile_plus_first_chunk_s']:.1f} |")
+        lines.append("")
+    if mem:
+        lines += ["## Peak memory and wall time per benchmark process", "", "| benchmark | peak RSS MB | wall s |", "|---|---|---|"]
+        for k, v in mem.items():
+            lines.append(f"| {k} | {v.get('peak_rss_mb', float('nan')):.0f} | {v.get('wall_s', float('nan')):.0f} |")
+        lines.append("")
+    lines += ["## Targets (issue 5) against this run", ""]
+    if ev := _load(pick("env.json", "env_quick.json")):
+        best = {}
+        for r in ev["results"]:
+            if r["devices"] == "python loop":
+                continue
+            best[r["scenario"]] = max(best.get(r["scenario"], 0), r["env_steps_per_s"]["median"])
+        for scen, target in (("1v1", 1_000_000), ("2v2", 300_000), ("4v5", 100_000)):
+            if scen in best:
+                lines.append(f"- {scen}: {_fmt(best[scen])} env-steps/s (target {_fmt(target)}; {best[scen] / target:.0%} of it)" + (f"; {best[scen] / toy_best:.1%} of the point-mass toy" if toy_best and scen == "1v1" else ""))
+    lines.append("")
+    text = "\n".join(lines)
+    tmp = os.path.join(RESULTS, "SUMMARY.md.tmp")
+    with open(tmp, "w") as f:
+        f.write(text)
+    os.replace(tmp, os.path.join(RESULTS, "SUMMARY.md" if not quick else "SUMMARY_quick.md"))
+    plot(quick)
+    return text
+
+
+def plot(quick):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ev = _load("env_quick.json" if quick else "env.json")
+    ph = _load("physics_quick.json" if quick else "physics.json")
+    if not ev and not ph:
+        return
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    series = {}
+    for r in (ev or {}).get("results", []):
+        if r["devices"] == "python loop":
+            continue
+        series.setdefault(f"env {r['scenario']} ({r['devices']})", []).append((r["batch"], r["env_steps_per_s"]["median"]))
+    for r in (ph or {}).get("results", []):
+        if not r["noise"]:
+            series.setdefault(f"physics {r['players']} players", []).append((r["batch"], r["world_steps_per_s"]["median"]))
+    for k, pts in series.items():
+        pts.sort()
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=k)
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("batch size (games)")
+    ax.set_ylabel("steps per second")
+    ax.set_title("jaxsoccer throughput on this machine")
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    out = os.path.join(RESULTS, "throughput_quick.png" if quick else "throughput.png")
+    fig.savefig(out + ".tmp.png", dpi=110)
+    os.replace(out + ".tmp.png", out)
+    plt.close(fig)
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.run")
+    ap.add_argument("--quick", action="store_true", help="one batch size, one scenario per family, one seed (CI smoke check)")
+    ap.add_argument("--only", default=None, help=f"comma-separated subset of {', '.join(SUITE)}")
+    a = ap.parse_args(argv)
+    names = list(SUITE) if a.only is None else a.only.split(",")
+    bad = [n for n in names if n not in SUITE]
+    if bad:
+        ap.error(f"unknown benchmark(s) {bad}; choose from {', '.join(SUITE)}")
+    os.makedirs(RESULTS, exist_ok=True)
+    mem = {}
+    failed = []
+    t0 = time.time()
+    for n in names:
+        module, full, quick, _, _ = SUITE[n]
+        args = quick if a.quick else full
+        if args is None:
+            continue
+        print(f"== {n}: python -m {module} {' '.join(args)}", flush=True)
+        rc, out, err, m = run_child(module, args)
+        print(out[-3000:], flush=True)
+        mem[n] = m
+        if rc != 0:
+            failed.append(n)
+            print(f"!! {n} failed (exit {rc}):\n{err[-3000:]}", flush=True)
+    write_json("suite_quick.json" if a.quick else "suite.json", {"machine": machine_info(), "memory": mem, "failed": failed, "wall_s": time.time() - t0})
+    text = summary(a.quick, mem)
+    print(text)
+    print(f"suite finished in {time.time() - t0:.0f} s" + (f"; FAILED: {', '.join(failed)}" if failed else ""))
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

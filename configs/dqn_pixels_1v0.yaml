@@ -1,0 +1,41 @@
+# Seed 002's pixel set-up (DQN from 84x84 images, 1v0: one attacker, empty goal).
+# Target: greedy goal rate >= 0.80 (seed 002 reports 98.45 % with pixels) within this budget.
+# Observations: jaxsoccer.pixels, an 84x84 uint8 grayscale frame of the attacking half rendered in JAX
+# inside the step (an approximation of the paper's downsampled monitor screenshots); the learner
+# stacks the last 4 frames (seed 002), and the replay stores single uint8 frames and rebuilds the
+# stacks by index (about 14 KB per transition: obs + next_obs frames).
+# Network: the Nature DQN Q-network (conv 8x8/4 32, 4x4/2 64, 3x3/1 64, dense 512; inputs scaled
+# to [0, 1]). The small_cnn torso (half the conv widths) is about 2x cheaper per update on a CPU.
+# Deviations from seed 002:
+#  - rewards scaled by 1e-3 for the learner (as in dqn_1v0.yaml); reported returns stay in env units;
+#  - replay 50,000 transitions (seed 002: 120,000) to keep the replay (~0.7 GB) and the final
+#    checkpoint small; 32 vectorised envs, one update of batch 32 per vectorised step (1 update per
+#    32 env steps), lr 2e-4 with Adam (seed 002: 2e-3);
+#  - the legal-action mask of seed 004 (kickable -> SHOOT / DRIBBLE, else MOVE) is on, as in
+#    every jaxsoccer discrete offense set.
+env:
+  scenario: 1v0
+  overrides: {obs: pixels, actions: high_level, action_set: seed002, reward: seed002}
+algo:
+  name: dqn
+  gamma: 0.99
+  lr: 2.0e-4
+  batch_size: 32
+  buffer_size: 50000
+  learning_starts: 5000
+  train_every: 1
+  gradient_steps: 1
+  reward_scale: 0.001
+  target_update: hard
+  target_update_every: 500
+  frame_stack: 4
+  network: {torso: nature_cnn, hidden: [512]}
+  epsilon: {schedule: linear, start: 1.0, end: 0.02, steps: 60000}
+train:
+  seeds: 1
+  num_envs: 32
+  total_env_steps: 200000
+  chunk_env_steps: 20000
+  eval_episodes: 500
+  eval_max_steps: 2000
+  checkpoint_every: 100
