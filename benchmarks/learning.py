@@ -3,6 +3,12 @@ steps, wall time on this machine, the final greedy goal rate (or defense success
 95% CI over seeds and episodes, next to the paper's number and the scripted-NPC baseline.
 
     python -m benchmarks.learning [--configs dqn_1v0,ddqn_1v1] [--quick] [--runs DIR]
+                                  [--steps N] [--seeds N] [--ingest NAME=RUN_DIR ...]
+
+``--steps`` / ``--seeds`` cap every config's budget (recorded in the row as ``budget_capped``, so
+the table says when a figure comes from less than the config's own budget); ``--ingest`` takes a
+finished ``python -m jaxsoccer.train`` folder of that config instead of running it again (its
+``run.json`` wall time is reported).
 
 Writes benchmarks/results/learning.json (merged with earlier results for configs not rerun) and
 prints a Markdown table for the README. Each run goes through ``python -m jaxsoccer.train`` in a
@@ -24,7 +30,7 @@ ROOT = os.path.dirname(HERE)
 
 # config -> (what it is compared with, paper figure, scripted baseline: (scenario, kind), target)
 CONFIGS = {
-    "dqn_1v0": ("DQN, 1v0, seed 002 actions", "seed 002: 98.45 %", ("1v0", "goal"), ("goal_rate", 0.95)),
+    "dqn_1v0": ("Double DQN (Polyak target), 1v0, seed 002 actions", "seed 002: 98.45 %", ("1v0", "goal"), ("goal_rate", 0.95)),
     "ddqn_1v1": ("Double DQN, 1v1 vs scripted keeper", "seed 002: 66.7 %", ("1v1", "goal"), ("goal_rate", "baseline")),
     "dqn_2v2": ("DQN 256-64, 2v2, agent + scripted mate", "seed 004: ~45 % (full state)", ("2v2", "goal"), None),
     "dqn_3v3": ("DQN 256-64, 3v3, agent + 2 scripted mates", "seed 004: ~27 % (full state)", ("3v3", "goal"), None),
@@ -46,17 +52,52 @@ def npc_baseline(scenario, kind):
     return sc["goal_rate"] if kind == "goal" else 1.0 - sc["goal_rate"]
 
 
-def run_one(name, runs_dir, quick):
+def _config_budget(name):
+    from jaxsoccer import config as C
+
+    cfg = C.load_config(os.path.join(ROOT, "configs", f"{name}.yaml"))
+    return cfg.train.total_env_steps, cfg.train.seeds
+
+
+def _last_training_rate(out, metric):
+    """Mean over seeds of the last chunk's training-time (exploring) rate in metrics.csv."""
+    import csv
+
+    path = os.path.join(out, "metrics.csv")
+    if not os.path.exists(path):
+        return None
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    if not rows:
+        return None
+    last = max(int(r["chunk"]) for r in rows)
+    vals = [float(r["goal_rate"]) for r in rows if int(r["chunk"]) == last and r.get("goal_rate") not in (None, "")]
+    if not vals:
+        return None
+    rate = sum(vals) / len(vals)
+    return rate if metric == "goal_rate" else 1.0 - rate  # defense success = 1 - goal rate
+
+
+def run_one(name, runs_dir, quick, steps=None, seeds=None, ingest=None):
     cfg = os.path.join(ROOT, "configs", f"{name}.yaml")
-    out = os.path.join(runs_dir, name)
-    cmd = [sys.executable, "-m", "jaxsoccer.train", "--config", cfg, "--out", out, "--force", "--no-progress"]
-    if quick:
-        cmd += ["--set", "train.total_env_steps=20000", "--set", "train.chunk_env_steps=10000", "--set", "train.eval_episodes=200", "--set", "train.seeds=1"]
-    t0 = time.time()
-    proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
-    wall = time.time() - t0
-    if proc.returncode != 0:
-        return {"config": name, "error": (proc.stderr or proc.stdout)[-2000:], "wall_s": wall}
+    if ingest:
+        out = ingest
+        with open(os.path.join(out, "run.json")) as f:
+            wall = json.load(f)["wall_time_s"]
+    else:
+        out = os.path.join(runs_dir, name)
+        cmd = [sys.executable, "-m", "jaxsoccer.train", "--config", cfg, "--out", out, "--force", "--no-progress"]
+        if quick:
+            cmd += ["--set", "train.total_env_steps=20000", "--set", "train.chunk_env_steps=10000", "--set", "train.eval_episodes=200", "--set", "train.seeds=1"]
+        if steps:
+            cmd += ["--set", f"train.total_env_steps={steps}"]
+        if seeds:
+            cmd += ["--set", f"train.seeds={seeds}"]
+        t0 = time.time()
+        proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+        wall = time.time() - t0
+        if proc.returncode != 0:
+            return {"config": name, "error": (proc.stderr or proc.stdout)[-2000:], "wall_s": wall}
     with open(os.path.join(out, "eval.json")) as f:
         ev = json.load(f)
     with open(os.path.join(out, "run.json")) as f:
@@ -66,6 +107,7 @@ def run_one(name, runs_dir, quick):
     value = ev.get(metric)
     ci = ev.get(f"{metric}_ci95")
     base = npc_baseline(bscen, bkind)
+    cfg_steps, cfg_seeds = _config_budget(name)
     row = {
         "config": name,
         "what": what,
@@ -81,6 +123,10 @@ def run_one(name, runs_dir, quick):
         "paper": paper,
         "npc_baseline": base,
         "quick": quick,
+        "config_budget": {"total_env_steps": cfg_steps, "seeds": cfg_seeds},
+        "budget_capped": bool(quick or (run.get("total_env_steps_per_seed") or 0) < cfg_steps
+                              or (run.get("seeds") or 1) < cfg_seeds),
+        "training_rate_last_chunk": _last_training_rate(out, metric),
     }
     if target is not None:
         tm, tv = target
@@ -92,20 +138,26 @@ def run_one(name, runs_dir, quick):
 
 def table(rows):
     lines = [
-        "| config | setting | env steps (x seeds) | wall time | greedy result (95% CI) | paper | scripted baseline |",
-        "|---|---|---|---|---|---|---|",
+        "| config | setting | env steps (x seeds) | wall time | greedy result (95% CI) | training-time rate (last chunk) | paper | scripted baseline |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         if "error" in r:
-            lines.append(f"| {r['config']} | failed | | {r['wall_s']:.0f} s | | | |")
+            lines.append(f"| {r['config']} | failed | | {r['wall_s']:.0f} s | | | | |")
             continue
         ci = r["ci95"] or [float("nan"), float("nan")]
         label = "defense success" if r["metric"] == "defense_success_rate" else "goals"
         met = "" if "target_met" not in r else (" (target met)" if r["target_met"] else " (target missed)")
         base = "" if r["npc_baseline"] is None else f"{100 * r['npc_baseline']:.1f} %"
+        tr = r.get("training_rate_last_chunk")
+        tr = "" if tr is None else f"{100 * tr:.1f} %"
+        cap = r.get("config_budget") or {}
+        steps = f"{r['env_steps_per_seed']:,} x {r['seeds']}"
+        if r.get("budget_capped"):
+            steps += f" (config: {cap.get('total_env_steps', 0):,} x {cap.get('seeds', 1)})"
         lines.append(
-            f"| {r['config']} | {r['what']} | {r['env_steps_per_seed']:,} x {r['seeds']} | {r['wall_s'] / 60:.1f} min | "
-            f"{label} {100 * r['value']:.1f} % ({100 * ci[0]:.1f}-{100 * ci[1]:.1f}){met} | {r['paper']} | {base} |"
+            f"| {r['config']} | {r['what']} | {steps} | {r['wall_s'] / 60:.1f} min | "
+            f"{label} {100 * r['value']:.1f} % ({100 * ci[0]:.1f}-{100 * ci[1]:.1f}){met} | {tr} | {r['paper']} | {base} |"
         )
     return "\n".join(lines)
 
@@ -115,7 +167,20 @@ def main(argv=None):
     ap.add_argument("--configs", default=",".join(CONFIGS))
     ap.add_argument("--quick", action="store_true", help="tiny budgets: checks that every config runs")
     ap.add_argument("--runs", default=os.path.join(RESULTS, "runs"))
+    ap.add_argument("--steps", type=int, default=None, help="cap: env steps per seed for every config run")
+    ap.add_argument("--seeds", type=int, default=None, help="cap: seeds for every config run")
+    ap.add_argument("--ingest", action="append", default=[], metavar="NAME=RUN_DIR",
+                    help="use a finished training folder of config NAME instead of running it")
     a = ap.parse_args(argv)
+    ingest = {}
+    for item in a.ingest:
+        n, sep, d = item.partition("=")
+        if not sep or n not in CONFIGS or not os.path.exists(os.path.join(d, "eval.json")):
+            ap.error(f"--ingest {item!r}: expected NAME=RUN_DIR with NAME in {', '.join(CONFIGS)} and RUN_DIR/eval.json present")
+        ingest[n] = d
+    for flag, v in (("--steps", a.steps), ("--seeds", a.seeds)):
+        if v is not None and v < 1:
+            ap.error(f"{flag} must be >= 1, got {v}")
     names = [n for n in a.configs.split(",") if n]
     bad = [n for n in names if n not in CONFIGS]
     if bad:
@@ -129,7 +194,7 @@ def main(argv=None):
             prev = {r["config"]: r for r in json.load(f).get("results", [])}
     for n in names:
         print(f"== {n}", flush=True)
-        r = run_one(n, a.runs, a.quick)
+        r = run_one(n, a.runs, a.quick, a.steps, a.seeds, ingest.get(n))
         prev[n] = r
         print(json.dumps(r), flush=True)
     rows = [prev[n] for n in CONFIGS if n in prev]

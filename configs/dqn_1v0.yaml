@@ -5,7 +5,10 @@
 #  - rewards scaled by 1e-3 for the learner (goal +1, captured -0.004, out -0.001, step -1e-6):
 #    the paper's unclipped +1000 makes Q-targets of order 1000 that Adam approaches slowly;
 #    reported returns stay in the paper's units;
-#  - 32 vectorised envs, replay 120,000 (seed 002), lr 1e-3 (seed 002: 2e-3 with its CNN).
+#  - Double DQN with a Polyak target (tau 0.01 per update) and 4 updates of batch 64 per vectorised
+#    step of 32 envs (1 update per 8 env steps); replay 200,000; lr 5e-4 (seed 002: 2e-3 with its CNN).
+#    Hard target copies every 500-2000 updates, fewer updates per step, or gamma 0.95 all learned
+#    far less within the budget (the goal reward has to propagate back through ~100 cycles).
 # No legal-action masks (seed 002 had none): with seed 004's masks a random policy already scores
 # ~98 % here (MOVE is never chosen with the ball), without them ~59 % (HFO's random baseline: 41 %).
 env:
@@ -13,23 +16,24 @@ env:
   overrides: {obs: high_level, actions: high_level, action_set: seed002, action_mask: false, reward: seed002}
 algo:
   name: dqn
+  double: true
   gamma: 0.99
-  lr: 1.0e-3
+  lr: 5.0e-4
   batch_size: 64
-  buffer_size: 120000
+  buffer_size: 200000
   learning_starts: 5000
   train_every: 1
-  gradient_steps: 1
+  gradient_steps: 4
   reward_scale: 0.001
-  target_update: hard
-  target_update_every: 500
-  network: {hidden: [128, 64]}
-  epsilon: {schedule: linear, start: 1.0, end: 0.02, steps: 60000}
+  target_update: polyak
+  tau: 0.01
+  network: {hidden: [256, 256]}
+  epsilon: {schedule: linear, start: 1.0, end: 0.01, steps: 300000}
 train:
   seeds: 1
   num_envs: 32
-  total_env_steps: 200000
-  chunk_env_steps: 20000
+  total_env_steps: 1000000
+  chunk_env_steps: 50000
   eval_episodes: 1000
   eval_max_steps: 2000
   checkpoint_every: 2

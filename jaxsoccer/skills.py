@@ -642,49 +642,64 @@ def ray_reach(kin: Kin, q_valid, q_goalie, origin, u, t, n, step_mask, kick_r, c
     (cycles added to the players' time, >= 0), (goalie_reaches (J, S), field_reaches (J, S)).
 
     The model is exactly that of :func:`reach_ok`, rewritten for speed: the players' drift is
-    projected on each direction once (J, N, Q); in the (J, S, N, Q) part every turn level k is
+    projected on each direction once (Q, N, J); in the (Q, N, S, J) part every turn level k is
     "inside its cone and inside the disc of radius r + dash_dist(n - k)", all tested on squared
     quantities (no square roots, no divisions), so XLA fuses it into few loops.
+
+    Layout (performance): the big part is laid out (Q, N, S, J) with the path axis J minor, so
+    XLA's CPU loops vectorise along J, and the per-(player, step) tables (drift, dash distances:
+    powers) are materialised once (``lax.optimization_barrier``) instead of being recomputed
+    inside the big fused loop for every path. Element for element the arithmetic is unchanged
+    (bit-identical results; tests/test_perf_equivalence.py compares with the original layout).
     """
-    dn = kin.decay[None, :] ** n[:, None]  # (N, Q)
-    fd = (1.0 - dn) / (1.0 - kin.decay)
-    Dx = kin.pos[None, :, 0] + kin.vel[None, :, 0] * fd - origin[0]  # (N, Q)
-    Dy = kin.pos[None, :, 1] + kin.vel[None, :, 1] * fd - origin[1]
-    ux, uy = u[:, 0][:, None, None], u[:, 1][:, None, None]  # (J, 1, 1)
-    a = ux * Dx[None] + uy * Dy[None]  # (J, N, Q) along-ray coordinate of the drift point
-    h2 = jnp.maximum((Dx * Dx + Dy * Dy)[None] - a * a, 0.0)
-    e = u[:, 0][:, None] * kin.ub[None, :, 0] + u[:, 1][:, None] * kin.ub[None, :, 1]  # (J, Q)
-    f = Dx * kin.ub[None, :, 0] + Dy * kin.ub[None, :, 1]  # (N, Q)
-    T = t[..., None]  # (J, S, N, 1)
-    dtv = T - a[:, None]
-    d2 = dtv * dtv + h2[:, None]
-    dot = T * e[:, None, None, :] - f[None, None]
-    dot2 = dot * dot
-    fwd = dot >= 0.0
-    px = origin[0] + u[:, None, None, 0] * t
-    py = origin[1] + u[:, None, None, 1] * t
-    pen = q_goalie & ((px >= PEN_X) & (jnp.abs(py) <= PEN_HW))[..., None]  # (J, S, N, Q)
+    dn = kin.decay[:, None] ** n[None, :]  # (Q, N)
+    fd = (1.0 - dn) / (1.0 - kin.decay)[:, None]
+    Dx = kin.pos[:, 0][:, None] + kin.vel[:, 0][:, None] * fd - origin[0]  # (Q, N)
+    Dy = kin.pos[:, 1][:, None] + kin.vel[:, 1][:, None] * fd - origin[1]
+    ux, uy = u[:, 0], u[:, 1]  # (J,)
+    a = ux[None, None, :] * Dx[..., None] + uy[None, None, :] * Dy[..., None]  # (Q, N, J) along-ray coordinate of the drift point
+    h2 = jnp.maximum((Dx * Dx + Dy * Dy)[..., None] - a * a, 0.0)
+    ubx, uby = kin.ub[:, 0], kin.ub[:, 1]
+    e = ux[None, :] * ubx[:, None] + uy[None, :] * uby[:, None]  # (Q, J)
+    f = Dx * ubx[:, None] + Dy * uby[:, None]  # (Q, N)
     r_out = jnp.broadcast_to(kick_r + buffer, q_valid.shape)
     r_pen = jnp.where(q_goalie, catch_r + buffer, r_out)
-    r2 = jnp.where(pen, r_pen * r_pen, r_out * r_out)
+    tables = []
+    for x in extras:
+        m = n[None, :] + x  # (1, N)
+        dd = [dash_dist(kin.acc[:, None], kin.decay[:, None], m - k) for k in (0.0, 1.0, 2.0, 3.0)]  # (Q, N)
+        tables.append([(((r_pen[:, None] + y) ** 2), ((r_out[:, None] + y) ** 2)) for y in dd])
+    a, h2, e, f, tables = jax.lax.optimization_barrier((a, h2, e, f, tables))
+    T = jnp.transpose(t, (2, 1, 0))[None]  # (1, N, S, J)
+    dtv = T - a[:, :, None, :]
+    d2 = dtv * dtv + h2[:, :, None, :]
+    dot = T * e[:, None, None, :] - f[:, :, None, None]
+    dot2 = dot * dot
+    fwd = dot >= 0.0
+    px = origin[0] + ux * T
+    py = origin[1] + uy * T
+    c4 = lambda v: v[:, None, None, None]
+    pen = c4(q_goalie) & ((px >= PEN_X) & (jnp.abs(py) <= PEN_HW))  # (Q, N, S, J)
+    r2 = jnp.where(pen, c4(r_pen * r_pen), c4(r_out * r_out))
     # turn levels: 0 within max(12 deg, asin(r / d)) of the body (or its reverse with back dashes)
-    c0 = (fwd | kin.back_ok) & ((dot2 >= (COS12 * COS12) * d2) | (dot2 >= d2 - r2))
+    c0 = (fwd | c4(kin.back_ok)) & ((dot2 >= (COS12 * COS12) * d2) | (dot2 >= d2 - r2))
 
     def within(cm):  # angle <= acos(cm)  <=>  dot >= |rel| cm
+        cm = c4(cm)
         c2 = cm * cm
         return jnp.where(cm >= 0.0, fwd & (dot2 >= c2 * d2), fwd | (dot2 <= c2 * d2))
 
     c1 = within(kin.cos_mt)
     c2 = within(kin.cos_mt2)
-    live = step_mask[..., None] & q_valid
+    live = jnp.transpose(step_mask, (2, 1, 0))[None] & c4(q_valid)
     out = []
-    for x in extras:
-        m = n[:, None] + x  # (N, 1)
-        dd = [dash_dist(kin.acc, kin.decay, m - k) for k in (0.0, 1.0, 2.0, 3.0)]  # (N, Q)
-        R2 = [jnp.where(pen, ((r_pen + x) ** 2)[None, None], ((r_out + x) ** 2)[None, None]) for x in dd]
+    for tab in tables:
+        R2 = [jnp.where(pen, tp[:, :, None, None], to[:, :, None, None]) for tp, to in tab]
         ok = (c0 & (d2 <= R2[0])) | (c1 & (d2 <= R2[1])) | (c2 & (d2 <= R2[2])) | (d2 <= R2[3])
-        any_n = jnp.any(ok & live, 2)  # (J, S, Q)
-        out.append((jnp.any(any_n & q_goalie, -1), jnp.any(any_n & ~q_goalie, -1)))
+        any_n = jnp.any(ok & live, 1)  # (Q, S, J)
+        g = jnp.any(any_n & q_goalie[:, None, None], 0)
+        fl = jnp.any(any_n & ~q_goalie[:, None, None], 0)
+        out.append((g.T, fl.T))
     return out
 
 

@@ -3,7 +3,9 @@
 Inputs are frame stacks ``(..., k, *obs_shape)``. A *torso* turns one stack into a feature vector;
 ``"mlp"`` (the default) just flattens it, and image torsos (e.g. a CNN for 84x84 pixel
 observations) plug in with :func:`register_torso` without touching the learners. The MLP hidden
-layers of the config follow the torso.
+layers of the config follow the torso. Built in: ``"nature_cnn"`` (Mnih et al. 2015: conv 8x8/4 32,
+4x4/2 64, 3x3/1 64; with ``hidden: [512]`` the Nature Q-network) and ``"small_cnn"`` (half the
+conv widths), both for uint8 frame stacks ``(..., k, 84, 84)`` scaled to [0, 1].
 """
 from __future__ import annotations
 
@@ -77,6 +79,53 @@ def make_torso(name: str, input_ndim: int, act: str, init: str) -> nn.Module:
 
 
 register_torso("mlp", lambda input_ndim, act, init: Flatten(input_ndim))
+
+
+class ConvTorso(nn.Module):
+    """A convolutional torso for stacks of grayscale images ``(..., k, H, W)`` (uint8 levels, or
+    floats on the same 0..255 scale): the input is scaled to [0, 1], the k frames become the
+    channels (NHWC), then ``VALID`` convolutions ``(features, kernel, stride)`` each followed by the
+    activation, then flattened. The config's ``hidden`` layers follow (Nature DQN: ``[512]``)."""
+
+    convs: Sequence = ((32, 8, 4), (64, 4, 2), (64, 3, 1))
+    act: str = "relu"
+    kinit: str = "lecun"
+
+    @nn.compact
+    def __call__(self, x):
+        if x.ndim < 3:
+            raise ValueError(f"ConvTorso needs inputs (..., k, H, W), got shape {x.shape}")
+        lead, (k, h, w) = x.shape[:-3], x.shape[-3:]
+        x = x.reshape((-1, k, h, w)).astype(jnp.float32) * (1.0 / 255.0)
+        x = jnp.transpose(x, (0, 2, 3, 1))  # frames -> channels
+        f = activation(self.act)
+        for i, (feat, ker, stride) in enumerate(self.convs):
+            x = f(nn.Conv(feat, (ker, ker), strides=(stride, stride), padding="VALID",
+                          kernel_init=kernel_init(self.kinit), name=f"conv_{i}")(x))
+        return x.reshape(lead + (-1,))
+
+
+NATURE_CONVS = ((32, 8, 4), (64, 4, 2), (64, 3, 1))  # Mnih et al. (2015); 84x84 -> 7x7x64
+SMALL_CONVS = ((16, 8, 4), (32, 4, 2), (32, 3, 1))  # half the widths: about 4x cheaper on a CPU
+
+
+def cnn_torso_factory(convs=NATURE_CONVS):
+    """A :func:`register_torso` factory for a :class:`ConvTorso` with the given ``convs``."""
+    convs = tuple(tuple(int(v) for v in c) for c in convs)
+    if not convs or any(len(c) != 3 or min(c) < 1 for c in convs):
+        raise ValueError(f"convs must be a non-empty list of (features, kernel, stride) >= 1, got {convs}")
+
+    def factory(input_ndim, act, init):
+        if input_ndim != 3:
+            raise ValueError(f"a CNN torso needs image observations (obs shape (H, W), frame stack k: input_ndim 3); "
+                             f"this env has input_ndim {input_ndim} (use torso 'mlp' for feature vectors)")
+        return ConvTorso(convs=convs, act=act, kinit=init)
+
+    return factory
+
+
+register_torso("nature_cnn", cnn_torso_factory(NATURE_CONVS))
+register_torso("small_cnn", cnn_torso_factory(SMALL_CONVS))
 
 
 # ---------------------------------------------------------------------------------------------
