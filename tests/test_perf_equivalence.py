@@ -1,0 +1,87 @@
+"""The planners' fast reach test (:func:`jaxsoccer.skills.ray_reach`, laid out for XLA's CPU
+loops) against its original, straightforward layout: element for element the same arithmetic, so
+the results must be identical on random inputs (players, paths, masks, goalie flags)."""
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from jaxsoccer import skills
+from jaxsoccer.skills import COS12, PEN_HW, PEN_X, Kin, dash_dist
+
+
+# the layout before the optimisation: (J, S, N, Q) with the players' axis minor
+def ray_reach_reference(kin: Kin, q_valid, q_goalie, origin, u, t, n, step_mask, kick_r, catch_r, buffer, extras=(0.0,)):
+    dn = kin.decay[None, :] ** n[:, None]  # (N, Q)
+    fd = (1.0 - dn) / (1.0 - kin.decay)
+    Dx = kin.pos[None, :, 0] + kin.vel[None, :, 0] * fd - origin[0]  # (N, Q)
+    Dy = kin.pos[None, :, 1] + kin.vel[None, :, 1] * fd - origin[1]
+    ux, uy = u[:, 0][:, None, None], u[:, 1][:, None, None]  # (J, 1, 1)
+    a = ux * Dx[None] + uy * Dy[None]  # (J, N, Q) along-ray coordinate of the drift point
+    h2 = jnp.maximum((Dx * Dx + Dy * Dy)[None] - a * a, 0.0)
+    e = u[:, 0][:, None] * kin.ub[None, :, 0] + u[:, 1][:, None] * kin.ub[None, :, 1]  # (J, Q)
+    f = Dx * kin.ub[None, :, 0] + Dy * kin.ub[None, :, 1]  # (N, Q)
+    T = t[..., None]  # (J, S, N, 1)
+    dtv = T - a[:, None]
+    d2 = dtv * dtv + h2[:, None]
+    dot = T * e[:, None, None, :] - f[None, None]
+    dot2 = dot * dot
+    fwd = dot >= 0.0
+    px = origin[0] + u[:, None, None, 0] * t
+    py = origin[1] + u[:, None, None, 1] * t
+    pen = q_goalie & ((px >= PEN_X) & (jnp.abs(py) <= PEN_HW))[..., None]  # (J, S, N, Q)
+    r_out = jnp.broadcast_to(kick_r + buffer, q_valid.shape)
+    r_pen = jnp.where(q_goalie, catch_r + buffer, r_out)
+    r2 = jnp.where(pen, r_pen * r_pen, r_out * r_out)
+    # turn levels: 0 within max(12 deg, asin(r / d)) of the body (or its reverse with back dashes)
+    c0 = (fwd | kin.back_ok) & ((dot2 >= (COS12 * COS12) * d2) | (dot2 >= d2 - r2))
+
+    def within(cm):  # angle <= acos(cm)  <=>  dot >= |rel| cm
+        c2 = cm * cm
+        return jnp.where(cm >= 0.0, fwd & (dot2 >= c2 * d2), fwd | (dot2 <= c2 * d2))
+
+    c1 = within(kin.cos_mt)
+    c2 = within(kin.cos_mt2)
+    live = step_mask[..., None] & q_valid
+    out = []
+    for x in extras:
+        m = n[:, None] + x  # (N, 1)
+        dd = [dash_dist(kin.acc, kin.decay, m - k) for k in (0.0, 1.0, 2.0, 3.0)]  # (N, Q)
+        R2 = [jnp.where(pen, ((r_pen + x) ** 2)[None, None], ((r_out + x) ** 2)[None, None]) for x in dd]
+        ok = (c0 & (d2 <= R2[0])) | (c1 & (d2 <= R2[1])) | (c2 & (d2 <= R2[2])) | (d2 <= R2[3])
+        any_n = jnp.any(ok & live, 2)  # (J, S, Q)
+        out.append((jnp.any(any_n & q_goalie, -1), jnp.any(any_n & ~q_goalie, -1)))
+    return out
+
+
+def _inputs(seed, Q=4, J=7, S=3, N=12):
+    r = np.random.default_rng(seed)
+    f = lambda *s: jnp.asarray(r.uniform(-1, 1, s), jnp.float32)
+    kin = Kin.create(pos=jnp.asarray(r.uniform([0, -30], [52, 30], (Q, 2)), jnp.float32), vel=0.5 * f(Q, 2),
+                     body=jnp.asarray(r.uniform(-np.pi, np.pi, Q), jnp.float32),
+                     acc=jnp.full((Q,), 0.6, jnp.float32) * (1 + 0.2 * f(Q)), decay=jnp.full((Q,), 0.4, jnp.float32),
+                     inertia=jnp.full((Q,), 5.0, jnp.float32), back_ok=jnp.asarray(r.uniform(size=Q) < 0.3))
+    q_valid = jnp.asarray(r.uniform(size=Q) < 0.9)
+    q_goalie = jnp.zeros((Q,), bool).at[0].set(True)
+    origin = jnp.asarray(r.uniform([20, -20], [50, 20]), jnp.float32)
+    ang = r.uniform(-np.pi, np.pi, J)
+    u = jnp.asarray(np.stack([np.cos(ang), np.sin(ang)], 1), jnp.float32)
+    n = jnp.arange(1, N + 1, dtype=jnp.float32)
+    speed = jnp.asarray(r.uniform(0.5, 3.0, (J, S)), jnp.float32)
+    t = speed[..., None] * (1 - 0.94 ** n) / (1 - 0.94)
+    mask = jnp.asarray(r.uniform(size=(J, S, N)) < 0.8)
+    return kin, q_valid, q_goalie, origin, u, t, n, mask
+
+
+@pytest.mark.parametrize("seed", range(5))
+@pytest.mark.parametrize("extras", [(0.0,), (0.0, 1.0)])
+def test_ray_reach_equals_original_layout(seed, extras):
+    args = _inputs(seed)
+    new = jax.jit(lambda *a: skills.ray_reach(*a, 1.085, 1.2, 0.15, extras=extras))(*args)
+    ref = jax.jit(lambda *a: ray_reach_reference(*a, 1.085, 1.2, 0.15, extras=extras))(*args)
+    for (g1, f1), (g2, f2) in zip(new, ref):
+        np.testing.assert_array_equal(np.asarray(g1), np.asarray(g2))
+        np.testing.assert_array_equal(np.asarray(f1), np.asarray(f2))
+    # the test must be able to fail: some paths are reached, some are not
+    g, fl = new[0]
+    assert 0 < int(jnp.sum(g | fl)) < g.size
