@@ -35,7 +35,7 @@ def measure(variant, seeds, chunk_steps, reps):
     trainer = make_train(cfg)
     S = seeds
     keys = jax.random.split(jax.random.PRNGKey(0), S)[None]  # (grid point, seed, 2)
-    hp = trainer.grid()
+    _, hp = trainer.grid()
     init = trainer.batched("init")
     chunk = trainer.batched("chunk")
     env_params = trainer.env_params

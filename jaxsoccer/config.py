@@ -144,6 +144,8 @@ class AlgoConfig:
     name: str = _f("dqn", lambda v: None if v in ("dqn", "ddpg") else "one of ('dqn', 'ddpg')")
     gamma: float = _f(0.99, _unit)
     lr: float = _f(1e-4, _positive, "DQN learning rate (Adam)")
+    lr_end: Optional[float] = _f(None, _opt_positive, "DQN: decay the learning rate linearly from lr to lr_end "
+                                 "over the run's gradient updates; null = constant")
     batch_size: int = _f(32, _at_least(1))
     buffer_size: int = _f(100_000, _at_least(1), "replay capacity in transitions (rounded up to whole env steps)")
     learning_starts: int = _f(1_000, _at_least(0), "env steps before the first gradient update")

@@ -10,7 +10,10 @@ goal rate, and writes into ``DIR``:
 * ``policy.msgpack`` + ``policy.json``: final policy parameters (batched over grid point and seed)
   and the config needed to rebuild the network;
 * ``eval.json``: greedy evaluation report (see :mod:`jaxsoccer.evaluate`);
-* ``learning_curve.png`` and ``run.json`` (status, wall time, throughput).
+* ``learning_curve.png`` and ``run.json`` (status, wall time, throughput);
+* ``tensorboard/p<point>_s<seed>/``: the metrics.csv scalars as TensorBoard events against env
+  steps, when ``tensorboardX`` is installed (``pip install 'jaxsoccer[tensorboard]'``; without it
+  one info line says so): ``tensorboard --logdir DIR/tensorboard``.
 
 Every file is written atomically. A non-empty ``DIR`` is refused unless ``--resume`` (continue from
 its checkpoint; the config must match, except budget/evaluation/checkpoint settings) or
@@ -38,7 +41,7 @@ from jaxsoccer.algos.loop import Trainer, make_train  # noqa: F401  (re-exported
 from jaxsoccer.evaluate import evaluate_policy, seed_keys, summary_line, write_report, zeros_like_shapes
 
 RUN_FILES = ("config.yaml", "metrics.csv", "checkpoints", "policy.msgpack", "policy.json", "eval.json",
-             "learning_curve.png", "run.json")
+             "learning_curve.png", "run.json", "tensorboard")
 # keys that may differ between a checkpointed run and its resumption
 RESUMABLE_CHANGES = ("train.total_env_steps", "train.eval_episodes", "train.eval_max_steps", "train.checkpoint_every")
 
@@ -192,6 +195,42 @@ def plot_learning_curve(path: str, rows: List[Dict], points: List[Dict], title: 
     checkpoint.atomic_write_bytes(path, buf.getvalue())
 
 
+class _TensorBoard:
+    """The metrics rows as TensorBoard scalars (one event folder per grid point and seed, so that
+    TensorBoard overlays the seeds); a no-op when ``tensorboardX`` is not installed."""
+
+    SKIP = ("point", "seed", "chunk", "env_steps")
+
+    def __init__(self, folder: str, purge_step: Optional[int], log):
+        self.folder, self.purge_step, self.writers = folder, purge_step, {}
+        try:
+            from tensorboardX import SummaryWriter
+        except ImportError:
+            self.cls = None
+            log("info: tensorboardX is not installed; no TensorBoard events (pip install 'jaxsoccer[tensorboard]')")
+        else:
+            self.cls = SummaryWriter
+
+    def write(self, rows: List[Dict]) -> None:
+        if self.cls is None:
+            return
+        for r in rows:
+            key = (int(r["point"]), int(r["seed"]))
+            if key not in self.writers:  # purge_step drops events a resumed run rewrites
+                self.writers[key] = self.cls(os.path.join(self.folder, f"p{key[0]}_s{key[1]}"),
+                                             purge_step=self.purge_step)
+            w, step = self.writers[key], int(r["env_steps"])
+            for k, v in r.items():
+                if k not in self.SKIP and not k.startswith("hp:") and isinstance(v, (int, float)) \
+                        and not isinstance(v, bool) and np.isfinite(v):
+                    w.add_scalar(k, float(v), step)
+            w.flush()
+
+    def close(self) -> None:
+        for w in self.writers.values():
+            w.close()
+
+
 def _runner_template(trainer: Trainer, keys, hp):
     init = jax.vmap(jax.vmap(trainer.init, (0, None, None)), (0, 0, None))
     return zeros_like_shapes(jax.eval_shape(init, keys, hp, trainer.env_params))
@@ -229,6 +268,7 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
         start, rows = 0, []
         runner = trainer.batched("init")(keys, hp, env_params)
     status("running", chunk=start)
+    tb = _TensorBoard(os.path.join(out, "tensorboard"), start * trainer.chunk_env_steps + 1 if resume else None, log)
     chunk_fn = trainer.batched("chunk")
     bar = tqdm(total=trainer.num_chunks, initial=start, disable=not progress, unit="chunk", file=sys.stderr,
                desc=f"{cfg.algo.name} {cfg.env.scenario}", dynamic_ncols=True)
@@ -237,7 +277,9 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
         runner, m = chunk_fn(runner, hp, env_params)
         m = jax.device_get(m)
         steps_done += trainer.chunk_env_steps * n_seeds * n_points
-        rows.extend(_metric_rows(m, c, points, time.time() - t_start))
+        new_rows = _metric_rows(m, c, points, time.time() - t_start)
+        rows.extend(new_rows)
+        tb.write(new_rows)
         with np.errstate(all="ignore"):
             gr = float(np.nanmean(np.asarray(m["goal_rate"]))) if np.any(np.isfinite(m["goal_rate"])) else float("nan")
             ret = float(np.nanmean(np.asarray(m["episode_return"]))) if np.any(np.isfinite(m["episode_return"])) \
@@ -253,6 +295,7 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
             checkpoint.save(ckpt_path, {"chunk": np.int64(c + 1), "runner": runner})
             status("running", chunk=c + 1)
     bar.close()
+    tb.close()
     loop_wall = time.time() - t_loop
     policy = trainer.batched("policy")(runner)
     checkpoint.save(os.path.join(out, "policy.msgpack"), policy)

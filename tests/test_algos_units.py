@@ -300,3 +300,25 @@ def test_compiled_functions_refuse_silent_retraces():
         jf.clear_cache()
     with pytest.raises(AssertionError, match="traced > 1 times"):
         f(jnp.ones(3))
+
+
+def test_learning_rate_decays_linearly_to_lr_end_over_the_run():
+    from jaxsoccer import config as C
+    from jaxsoccer.algos.loop import Trainer
+
+    base = C.load_config("configs/smoke.yaml")
+    const = Trainer(base)
+    cfg = C.load_config("configs/smoke.yaml", sets=["algo.lr=1e-3", "algo.lr_end=1e-4"])
+    tr = Trainer(cfg)
+    n = tr.learner.lr_decay_updates
+    a = cfg.algo
+    assert n == max(1, (tr.total_env_steps - a.learning_starts) // tr.steps_per_iter * a.gradient_steps)
+
+    class HP:  # the only field the schedule reads
+        lr = jnp.float32(1e-3)
+
+    lr = lambda u: float(tr.learner.learning_rate(HP, jnp.int32(u)))
+    np.testing.assert_allclose([lr(0), lr(n // 2), lr(n), lr(10 * n)], [1e-3, 5.5e-4, 1e-4, 1e-4], rtol=1e-3)
+    assert float(const.learner.learning_rate(HP, jnp.int32(n))) == pytest.approx(1e-3)  # null: constant
+    with pytest.raises(C.ConfigError, match="lr_end"):
+        C.load_config("configs/smoke.yaml", sets=["algo.lr_end=-1"])

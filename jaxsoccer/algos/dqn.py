@@ -103,6 +103,15 @@ class DQN:
         return a, a, noise, eps
 
     # -- learning -------------------------------------------------------------------------------
+    lr_decay_updates = 1  # set by the training loop: the run's gradient updates (for algo.lr_end)
+
+    def learning_rate(self, hp, updates):
+        """``hp.lr``, or with ``algo.lr_end`` the linear decay to it over ``lr_decay_updates``."""
+        if self.algo.lr_end is None:
+            return hp.lr
+        frac = jnp.clip(updates.astype(jnp.float32) / float(max(1, self.lr_decay_updates)), 0.0, 1.0)
+        return hp.lr + (self.algo.lr_end - hp.lr) * frac
+
     def update(self, ls: DQNState, hp, batch: Batch, key=None):
         """One gradient step on ``batch``; returns ``(new_state, {"loss", "q_mean"})``."""
         q_next_t = self.net.apply(ls.target_params, batch.next_obs)
@@ -119,7 +128,7 @@ class DQN:
             return jnp.mean(per), q_sa
 
         (loss, q_sa), grads = jax.value_and_grad(loss_fn, has_aux=True)(ls.params)
-        opt = make_optimizer(hp, hp.lr, self.clip)
+        opt = make_optimizer(hp, self.learning_rate(hp, ls.updates), self.clip)
         upd, opt_state = opt.update(grads, ls.opt_state, ls.params)
         params = optax.apply_updates(ls.params, upd)
         n = ls.updates + 1

@@ -12,11 +12,23 @@ vmapped over ``(grid point, seed)``. The Trainer is cached per static config
 (:func:`make_train`), and jitted functions are cached per Trainer, so repeated calls (tests,
 chunks) never recompile. Everything is pure: one key in, identical results out.
 
+Use every core: the batched functions split their runs over the local devices (on CPU, ``import
+jaxsoccer`` makes one device per core): the seeds axis when the device count divides it, else the
+grid points, else (e.g. one run, env with scripted players) the ``num_envs`` axis of every env step
+(the learner then runs replicated), else nothing; see :mod:`jaxsoccer.parallel`. Results equal the
+unsplit program's (float sums may differ in the last bits). ``JAXSOCCER_SHARD=0`` (or
+``batched(name, shard=False)``) keeps every program on one device.
+
+Pixel observations (uint8 frames) stay uint8 in the frame stacks and the replay (which stores
+single frames and rebuilds the stacks by index, see :mod:`jaxsoccer.algos.buffer`); image torsos
+scale them to [0, 1]. Feature vectors are float32.
+
 Multi-agent envs (A > 1): every controlled agent is its own transition stream through one shared
 network (parameter sharing); the replay stores per-agent transitions.
 """
 from __future__ import annotations
 
+import copy
 import functools
 import inspect
 import json
@@ -28,9 +40,11 @@ import chex
 import jax
 import jax.numpy as jnp
 from flax import struct
+from jax.sharding import NamedSharding
+from jax.sharding import PartitionSpec as PS
 
 from jaxsoccer import config as C
-from jaxsoccer import registry, spaces
+from jaxsoccer import parallel, registry, spaces
 from jaxsoccer.algos import buffer as B
 from jaxsoccer.algos import common, hparams as H
 from jaxsoccer.algos.ddpg import DDPG
@@ -101,10 +115,16 @@ class Trainer:
         self.chunk_env_steps = self.iters_per_chunk * self.steps_per_iter
         self.num_chunks = max(1, math.ceil(t.total_env_steps / self.chunk_env_steps))
         self.total_env_steps = self.num_chunks * self.chunk_env_steps
+        # gradient updates of the whole run (after learning_starts): the horizon of algo.lr_end
+        self.learner.lr_decay_updates = max(1, (self.total_env_steps - a.learning_starts) // self.steps_per_iter
+                                            * a.gradient_steps)
         self.streams = self.E * self.num_agents
         self.buffer_rows = B.num_rows(a.buffer_size, self.streams)
         self.success_rows = B.num_rows(a.success_replay.capacity, self.E) if a.success_replay.enabled else 0
         self._jit_cache = _JIT_CACHES.setdefault(static_key(cfg), {})
+        self._env_mesh = None  # set on the copy whose env steps are split over devices (_with_env_mesh)
+        # scripted players make env steps costly enough for an env-axis split to pay (parallel.py)
+        self.scripted_players = getattr(getattr(self.env, "layout", None), "num_players", 0) > self.num_agents
 
     # -- env introspection ------------------------------------------------------------------------
     def _probe_env(self):
@@ -113,6 +133,8 @@ class Trainer:
         if obs.shape[0] != self.env.num_agents:
             raise ValueError(f"env obs leading axis must be num_agents={self.env.num_agents}, got {obs.shape}")
         self.obs_shape = tuple(obs.shape[1:])
+        # pixel observations stay uint8 (stacks, replay); feature vectors are float32
+        self.obs_dtype = jnp.uint8 if obs.dtype == jnp.uint8 else jnp.float32
         act = jax.eval_shape(lambda k: self.action_space.sample(k), key)
         out = jax.eval_shape(self.env.step, key, st, act, self.env_params)
         info = out[5]
@@ -144,10 +166,10 @@ class Trainer:
     def _example_row(self, lead):
         a_shape = self.learner.stored_action
         return B.Transition(
-            obs=jnp.zeros(lead + self.obs_shape, jnp.float32),
+            obs=jnp.zeros(lead + self.obs_shape, self.obs_dtype),
             action=jnp.zeros(lead + a_shape.shape, a_shape.dtype),
             reward=jnp.zeros(lead, jnp.float32),
-            next_obs=jnp.zeros(lead + self.obs_shape, jnp.float32),
+            next_obs=jnp.zeros(lead + self.obs_shape, self.obs_dtype),
             terminated=jnp.zeros(lead, bool),
             truncated=jnp.zeros(lead, bool),
             next_mask=jnp.zeros(lead + (self.mask_dim,), bool),
@@ -165,7 +187,7 @@ class Trainer:
             if self.success_rows else None
         return RunnerState(
             env_state=env_state,
-            stack=common.stack_reset(obs.astype(jnp.float32), self.k),
+            stack=common.stack_reset(obs.astype(self.obs_dtype), self.k),
             mask=self._initial_mask(env_state, env_params),
             t=jnp.zeros((self.E,), jnp.int32),
             ep_return=jnp.zeros((self.E, self.num_agents), jnp.float32),
@@ -174,6 +196,18 @@ class Trainer:
         )
 
     # -- one vectorised env step ------------------------------------------------------------------
+    def _vstep(self, keys, env_state, action, env_params):
+        """``env.step`` vmapped over the envs (split over ``self._env_mesh`` when set)."""
+        step = jax.vmap(self.env.step, in_axes=(0, 0, 0, None))
+        if self._env_mesh is not None:
+            step = parallel.shard_over_envs(step, self._env_mesh)
+        return step(keys, env_state, action, env_params)
+
+    def _with_env_mesh(self, mesh):
+        t = copy.copy(self)
+        t._env_mesh = mesh
+        return t
+
     def _zero_acc(self):
         A = self.num_agents
         acc = {
@@ -194,9 +228,8 @@ class Trainer:
         act_key, env_keys = keys[0], keys[1:]
         env_action, stored, noise, eps = self.learner.act(runner.learner, hp, runner.stack, runner.mask, act_key,
                                                           runner.env_steps, runner.noise)
-        obs, env_state, reward, term, trunc, info = jax.vmap(self.env.step, in_axes=(0, 0, 0, None))(
-            env_keys, runner.env_state, env_action, env_params)
-        obs = obs.astype(jnp.float32)
+        obs, env_state, reward, term, trunc, info = self._vstep(env_keys, runner.env_state, env_action, env_params)
+        obs = obs.astype(self.obs_dtype)
         reward = reward.astype(jnp.float32)
         done = term | trunc
         status = info["status"].astype(jnp.int32)
@@ -205,7 +238,7 @@ class Trainer:
         final_mask = _get(info, "final_action_mask", new_mask) if self.has_mask else ones
         bcast = lambda x: jnp.broadcast_to(x[:, None], (E, A))
         row = B.Transition(obs=runner.stack[:, :, -1], action=stored, reward=reward * self.cfg.algo.reward_scale,
-                           next_obs=info["final_obs"].astype(jnp.float32), terminated=bcast(term),
+                           next_obs=info["final_obs"].astype(self.obs_dtype), terminated=bcast(term),
                            truncated=bcast(trunc), next_mask=final_mask, t=bcast(runner.t))
         buf = B.add(runner.buffer, jax.tree_util.tree_map(lambda x: x.reshape((E * A,) + x.shape[2:]), row))
         suc = runner.success
@@ -346,7 +379,7 @@ class Trainer:
         obs, env_state = jax.vmap(self.env.reset, in_axes=(0, None))(jax.random.split(k0, N), env_params)
         mask = self._initial_mask(env_state, env_params, N)
         zA = jnp.zeros((N, A), jnp.int32)
-        carry = dict(env_state=env_state, stack=common.stack_reset(obs.astype(jnp.float32), self.k), mask=mask,
+        carry = dict(env_state=env_state, stack=common.stack_reset(obs.astype(self.obs_dtype), self.k), mask=mask,
                      key=key, step=jnp.int32(0), finished=jnp.zeros((N,), bool), status=jnp.zeros((N,), jnp.int32),
                      ret=jnp.zeros((N, A), jnp.float32), out_ret=jnp.zeros((N,), jnp.float32),
                      length=jnp.zeros((N,), jnp.int32), goals=zA, passes=zA, assists=zA)
@@ -357,9 +390,8 @@ class Trainer:
         def body(c):
             key, sub = jax.random.split(c["key"])
             action = self.learner.greedy(policy_params, c["stack"], c["mask"])
-            obs, st, r, term, trunc, info = jax.vmap(self.env.step, in_axes=(0, 0, 0, None))(
-                jax.random.split(sub, N), c["env_state"], action, env_params)
-            obs = obs.astype(jnp.float32)
+            obs, st, r, term, trunc, info = self._vstep(jax.random.split(sub, N), c["env_state"], action, env_params)
+            obs = obs.astype(self.obs_dtype)
             done = term | trunc
             new = done & ~c["finished"]
             stats = _get(info, "episode_stats", {})
@@ -386,39 +418,40 @@ class Trainer:
                 "goals": c["goals"], "passes": c["passes"], "assists": c["assists"]}
 
     # -- jitted, batched versions ---------------------------------------------------------------------
-    def batched(self, name: str, **static):
+    def batched(self, name: str, *, shard=None, **static):
         """Jitted ``name`` vmapped over (grid point, seed): ``init(keys (P,S,2), hp (P,), env_params)``,
         ``chunk(runner (P,S), hp (P,), env_params)``, ``train(keys, hp, env_params)``,
         ``evaluate(policy (P,S), keys (P,S,2), env_params)`` (static ``num_envs``, ``max_steps``),
-        ``train_over_envs(keys (M,S,2), hp (M,), env_params (M,...))`` (several MDPs, one compile)."""
+        ``train_over_envs(keys (M,S,2), hp (M,), env_params (M,...))`` (several MDPs, one compile).
+        ``shard``: how to split the batch over the local devices (``"auto"``/``True``, ``"envs"``,
+        ``"off"``/``False``; default ``JAXSOCCER_SHARD``, see :func:`jaxsoccer.parallel.shard_setting`)."""
         opts = compiler_options()
+        shard = parallel.shard_setting(shard)
         ck = (name, tuple(sorted(static.items())), self.num_chunks if name.startswith("train") else None,
-              tuple(sorted(opts.items())))
+              tuple(sorted(opts.items())), shard)
         if ck in self._jit_cache:
             return self._jit_cache[ck]
-        if name == "init":
-            f = lambda k, h, e: self.init(k, h, e)
-            fn = jax.vmap(jax.vmap(f, (0, None, None)), (0, 0, None))
-        elif name == "chunk":
-            f = lambda r, h, e: self.chunk(r, h, e)
-            fn = jax.vmap(jax.vmap(f, (0, None, None)), (0, 0, None))
-        elif name == "train":
-            f = lambda k, h, e: self.train(k, h, e)
-            fn = jax.vmap(jax.vmap(f, (0, None, None)), (0, 0, None))
-        elif name == "train_over_envs":
-            # one run per env-params entry (each with its own hparams), seeds inside:
-            # keys (M, S, 2), hp (M,), env_params (M, ...)
-            f = lambda k, h, e: self.train(k, h, e)
-            fn = jax.vmap(jax.vmap(f, (0, None, None)), (0, 0, 0))
+        two = lambda f, a, b: jax.vmap(jax.vmap(f, a), b)
+        # per name: the vmapped function of a trainer, the number of leading batch axes of each
+        # argument ((point, seed) = 2, point = 1, unbatched = 0), the env count of its env steps
+        if name in ("init", "chunk", "train", "train_over_envs"):
+            method = {"init": "init", "chunk": "chunk"}.get(name, "train")
+            e_axis = 0 if name == "train_over_envs" else None
+            build = lambda t: two(getattr(t, method), (0, None, None), (0, 0, e_axis))
+            axes, envs = (2, 1, 1 if name == "train_over_envs" else 0), (None if name == "init" else self.E)
         elif name == "evaluate":
-            f = lambda p, k, e: self.evaluate(p, k, e, **static)
-            fn = jax.vmap(jax.vmap(f, (0, 0, None)), (0, 0, None))
+            build = lambda t: two(lambda p, k, e: t.evaluate(p, k, e, **static), (0, 0, None), (0, 0, None))
+            axes, envs = (2, 2, 0), static.get("num_envs", 100)
         elif name == "policy":
-            fn = jax.vmap(jax.vmap(self.policy_params))
+            build = lambda t: jax.vmap(jax.vmap(t.policy_params))
+            axes, envs = (2,), None
         else:
             raise ValueError(f"unknown batched function {name!r}; allowed: init, chunk, train, train_over_envs, "
                              f"evaluate, policy")
-        jf = _Compiled(fn, donate=(0,) if name == "chunk" else (), options=opts, label=name)
+        if shard == "auto" and not self.scripted_players:
+            envs = None
+        jf = _Compiled(build(self), donate=(0,) if name == "chunk" else (), options=opts, label=name,
+                       sharded=None if shard == "off" else (lambda mesh: build(self._with_env_mesh(mesh)), axes, envs))
         self._jit_cache[ck] = jf
         return jf
 
@@ -426,11 +459,18 @@ class Trainer:
 class _Compiled:
     """``jax.jit`` per argument signature (shapes, dtypes, weak types, tree structure), each
     wrapped in ``chex.assert_max_traces(n=1)``: a silent re-trace (and so re-compilation) of a
-    signature already compiled raises instead of costing minutes."""
+    signature already compiled raises instead of costing minutes.
 
-    def __init__(self, fn, donate=(), options=None, label="fn"):
+    ``sharded = (env_build, axes, envs)`` splits the batch over the local devices, the axis chosen
+    per signature (:func:`jaxsoccer.parallel.choose_batch_axis`): seeds or grid points with
+    ``shard_map`` over the vmapped function (``axes``: leading batch axes of each argument), or the
+    env axis of every env step (``env_build(mesh)``: the function with its env steps split)."""
+
+    def __init__(self, fn, donate=(), options=None, label="fn", sharded=None):
         self._fn, self._donate, self._options, self._label = fn, donate, options or None, label
+        self._sharded = sharded
         self._by_sig: Dict[Any, Callable] = {}
+        self._placement: Dict[Any, Any] = {}  # signature -> (batch axis, argument shardings) when split
 
     @staticmethod
     def _signature(args):
@@ -438,20 +478,50 @@ class _Compiled:
         return tree, tuple((tuple(jnp.shape(x)), str(jnp.result_type(x)), bool(getattr(x, "weak_type", False)))
                            for x in leaves)
 
+    def _plan(self, args):
+        """``(function, (argument shardings, output sharding) or None, batch axis or None)``."""
+        if self._sharded is None:
+            return self._fn, None, None
+        env_build, axes, envs = self._sharded
+        lead = jnp.shape(jax.tree_util.tree_leaves(args[0])[0])
+        mesh = parallel.local_mesh()
+        axis = parallel.choose_batch_axis(lead[0], lead[1], envs, mesh.devices.size)
+        if axis is None:
+            return self._fn, None, None
+        if axis == "envs":
+            rep = NamedSharding(mesh, PS())  # the learner and the replay run replicated
+            return env_build(mesh), (tuple(rep for _ in args), rep), axis
+        split = {"seeds": {2: PS(None, parallel.AXIS)}, "points": {2: PS(parallel.AXIS), 1: PS(parallel.AXIS)}}[axis]
+        in_specs = tuple(split.get(n, PS()) for n in axes)
+        fn = parallel.shard_map_fn(self._fn, mesh, in_specs, split[2])
+        return fn, (tuple(NamedSharding(mesh, p) for p in in_specs), NamedSharding(mesh, split[2])), axis
+
     def __call__(self, *args):
         sig = self._signature(args)
         f = self._by_sig.get(sig)
         if f is None:
-            inner = self._fn
+            inner, shardings, axis = self._plan(args)
 
             def body(*a):
                 return inner(*a)
 
             body.__name__ = f"{self._label}_{id(self)}_{len(self._by_sig)}"
+            kw = {} if shardings is None else dict(in_shardings=shardings[0], out_shardings=shardings[1])
             f = jax.jit(chex.assert_max_traces(body, n=1), donate_argnums=self._donate,
-                        compiler_options=self._options)
+                        compiler_options=self._options, **kw)
             self._by_sig[sig] = f
+            if shardings is not None:
+                self._placement[sig] = (axis, shardings[0])
+        placed = self._placement.get(sig)
+        if placed is not None:  # place the arguments on the mesh (no copy when already there)
+            args = jax.device_put(args, placed[1])
         return f(*args)
+
+    def batch_axis(self, *args) -> Optional[str]:
+        """The axis split over devices for this argument signature (after a call): ``"seeds"``,
+        ``"points"``, ``"envs"`` or ``None``."""
+        placed = self._placement.get(self._signature(args))
+        return None if placed is None else placed[0]
 
     def compiled_text(self, *args) -> str:
         """The optimised HLO of the program already compiled for this argument signature (shapes
