@@ -83,6 +83,8 @@ def main(argv=None):
             modes = [("1 device", jax.jit(roll))]
             if ndev > 1 and B % ndev == 0:
                 modes.append((f"{ndev} devices", shard_batched(roll, batch_mesh()).sharded))
+                if a.quick:  # the library's default device configuration only
+                    modes = modes[1:]
             for mode, fn in modes:
                 t = time_compiled(fn, keys)
                 r = rate(B * T, t)

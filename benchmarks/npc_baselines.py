@@ -159,10 +159,11 @@ def run_scenario(name, episodes, batch=None, chunk=100, seed=0, offense_style="a
     return res
 
 
-def step_cost(name="2v2", batch=1024, steps=50, seed=0):
+def step_cost(name="2v2", batch=1024, steps=50, seed=0, stages=3):
     """games/s of one batched step, jitted scan of ``steps`` cycles: npc_commands alone (on a
     freshly jittered state each cycle), physics.step alone, and the whole all-NPC game step
-    (npc_commands + physics + referee + autoreset). Median of 3 timed runs after compilation."""
+    (npc_commands + physics + referee + autoreset); ``stages=1``: the whole step only. Median of 3
+    timed runs after compilation."""
     n_off, n_def = scenario(name)
     lay, prm, init, step = make_game(n_off, n_def)
     states = jax.jit(jax.vmap(init))(jax.random.split(jax.random.PRNGKey(seed), batch))
@@ -205,7 +206,7 @@ def step_cost(name="2v2", batch=1024, steps=50, seed=0):
         return jnp.sum(s.world.pos)
 
     out = {}
-    for nm, fn in (("npc_commands", npc_only), ("physics_step", physics_only), ("game_step", full)):
+    for nm, fn in (("npc_commands", npc_only), ("physics_step", physics_only), ("game_step", full))[3 - stages:]:
         t0 = time.perf_counter()
         jax.block_until_ready(fn(states, jax.random.PRNGKey(1)))
         comp = time.perf_counter() - t0
@@ -238,7 +239,11 @@ def main(argv=None):
 
         path = os.path.join(RESULTS, "npc.json")
         payload = json.load(open(path)) if os.path.exists(path) else {"benchmark": "npc_baselines", "scenarios": {}}
-        payload["step_cost"] = step_cost()
+        cost = step_cost(stages=1 if a.quick else 3)
+        if a.quick:  # a smoke check: print, keep the committed figures
+            print("step cost (2v2, batch 1024):", {k: f"{v['games_per_s']:,.0f} games/s" for k, v in cost.items()})
+            return
+        payload["step_cost"] = cost
         payload["step_cost_machine"] = machine_info()
         print("step cost (2v2, batch 1024):", {k: f"{v['games_per_s']:,.0f} games/s" for k, v in payload["step_cost"].items()})
         print("wrote", write_json("npc.json", payload))

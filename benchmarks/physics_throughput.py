@@ -54,13 +54,13 @@ def make_run(B, T, P, noise):
 
 def main(argv=None):
     ap = argparse.ArgumentParser()
-    ap.add_argument("--quick", action="store_true", help="one batch size, fewer steps")
+    ap.add_argument("--quick", action="store_true", help="one batch size, fewer steps, noise on only")
     ap.add_argument("--steps", type=int, default=1000)
     a = ap.parse_args(argv)
     batches = [1024] if a.quick else [1, 64, 1024, 4096, 16384]
     rows = []
     for P in (4, 10):
-        for noise in (False, True):
+        for noise in ((True,) if a.quick else (False, True)):  # quick: the env's setting (noise on)
             for B in batches:
                 T = a.steps if not a.quick else 200
                 if B * T > 4_000_000:  # keep each timed run to a few seconds on 2 cores

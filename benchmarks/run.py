@@ -21,6 +21,7 @@ import subprocess
 import sys
 import time
 
+import jaxsoccer  # noqa: F401,E402  (the library's device configuration, reported in the machine line)
 from benchmarks.common import RESULTS, machine_info, write_json
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -32,7 +33,7 @@ SUITE = {
     "env_high": ("benchmarks.env_throughput", ["--scenarios", "1v0,1v1,2v2,3v3,4v5"], ["--quick", "--scenarios", "1v1"], "env.json", "env_quick.json"),
     "env_low": ("benchmarks.env_throughput", ["--scenarios", "1v1,2v2", "--obs", "low_level", "--batches", "1024,8192", "--out", "env_low.json"], None, "env_low.json", None),
     "env_pixels": ("benchmarks.env_throughput", ["--scenarios", "1v0,1v1", "--obs", "pixels", "--batches", "256,1024", "--out", "env_pixels.json"], None, "env_pixels.json", None),
-    "npc": ("benchmarks.npc_baselines", ["--cost-only"], ["--cost-only"], "npc.json", "npc.json"),
+    "npc": ("benchmarks.npc_baselines", ["--cost-only"], ["--cost-only", "--quick"], "npc.json", "npc.json"),
     "train": ("benchmarks.train_throughput", [], ["--quick"], "train.json", "train_quick.json"),
 }
 
