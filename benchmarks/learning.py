@@ -199,8 +199,9 @@ def main(argv=None):
         r = run_one(n, a.runs, a.quick, a.steps, a.seeds, ingest.get(n))
         prev[n] = r
         print(json.dumps(r), flush=True)
-    rows = [prev[n] for n in CONFIGS if n in prev]
-    write_json(out_name, {"benchmark": "learning", "machine": machine_info(), "results": rows})
+        rows = [prev[k] for k in CONFIGS if k in prev]  # written after every run: a cut-off keeps the finished ones
+        write_json(out_name, {"benchmark": "learning", "machine": machine_info(), "results": rows})
+    rows = [prev[k] for k in CONFIGS if k in prev]
     print(table(rows))
     return rows
 

@@ -35,6 +35,7 @@ SUITE = {
     "env_pixels": ("benchmarks.env_throughput", ["--scenarios", "1v0,1v1", "--obs", "pixels", "--batches", "256,1024", "--out", "env_pixels.json"], None, "env_pixels.json", None),
     "npc": ("benchmarks.npc_baselines", ["--cost-only"], ["--cost-only", "--quick"], "npc.json", "npc.json"),
     "train": ("benchmarks.train_throughput", [], ["--quick"], "train.json", "train_quick.json"),
+    "profile": ("benchmarks.profile_step", ["--scenarios", "1v1,2v2,4v5"], None, "profile.json", None),
 }
 
 _CHILD = (
@@ -129,6 +130,19 @@ def summary(quick, mem):
         for r in tr["results"]:
             lines.append(f"| {r['variant']} | {r['seeds']} | {_fmt(r['env_steps_per_s'])} | {_fmt(r['updates_per_s'])} | {r['compile_plus_first_chunk_s']:.1f} |")
         lines.append("")
+    prof = None if quick else _load("profile.json")
+    if prof:
+        rows = prof["results"]
+        scen = list(dict.fromkeys(r["scenario"] for r in rows))
+        stages = list(dict.fromkeys(r["stage"] for r in rows))
+        by = {(r["scenario"], r["stage"]): r for r in rows}
+        lines += [f"## Where an env step's time goes (one device, batch {rows[0]['batch']}, mid-game states, random legal actions)", "",
+                  "Each stage jitted and timed alone (it then writes its outputs to memory, which the fused step need not: the stages add up to more than the step). us per env step (share of the whole step):", "",
+                  "| stage | " + " | ".join(scen) + " |", "|---|" + "---|" * len(scen)]
+        for st in stages:
+            cells = [f"{by[(sc, st)]['median_us_per_env_step']:.2f} ({100 * by[(sc, st)]['share_of_step']:.0f} %)" if (sc, st) in by else "" for sc in scen]
+            lines.append(f"| {st} | " + " | ".join(cells) + " |")
+        lines.append("")
     if mem:
         lines += ["## Peak memory and wall time per benchmark process", "", "| benchmark | peak RSS MB | wall s |", "|---|---|---|"]
         for k, v in mem.items():
@@ -144,6 +158,17 @@ def summary(quick, mem):
         for scen, target in (("1v1", 1_000_000), ("2v2", 300_000), ("4v5", 100_000)):
             if scen in best:
                 lines.append(f"- {scen}: {_fmt(best[scen])} env-steps/s (target {_fmt(target)}; {best[scen] / target:.0%} of it)" + (f"; {best[scen] / toy_best:.1%} of the point-mass toy" if toy_best and scen == "1v1" else ""))
+    if tr:
+        by = {(r["variant"], r["seeds"]): r for r in tr["results"]}
+        one, eight = by.get(("dqn", 1)), by.get(("dqn", 8))
+        if one:
+            lines.append(f"- cold compile of the DQN training loop: compile + first chunk {one['compile_plus_first_chunk_s']:.1f} s (target 30 s)")
+        if one and eight:
+            lines.append(f"- 8 seeds at once take {8 * one['env_steps_per_s'] / eight['env_steps_per_s']:.1f}x the time of one for the same steps per seed (target <= 4x)")
+    lj = _load("learning.json")
+    lr = {r["config"]: r for r in (lj or {}).get("results", [])}.get("dqn_1v0")
+    if lr:
+        lines.append(f"- DQN on 1v0: greedy goal rate {100 * lr['value']:.1f} % after {lr['env_steps_per_seed']:,} env steps in {lr['wall_s'] / 60:.1f} min wall (target >= 95 % in <= 3 min; from learning.json)")
     lines.append("")
     text = "\n".join(lines)
     tmp = os.path.join(RESULTS, "SUMMARY.md.tmp")

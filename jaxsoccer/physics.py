@@ -576,12 +576,16 @@ def resolve_collisions(pos, vel, radius, enabled, iters: int, force=None, u_sep=
     theta = jnp.where(upper, theta, theta.T + jnp.pi)
     rand_dir = polar(jnp.ones_like(theta), theta)
 
-    def overlaps(p, first):
+    def overlaps(p, first, k):
+        pair_ok, R, _, _, go = k
         D = p[:, None, :] - p[None, :, :]
         over = pair_ok & (jnp.sum(D * D, -1) < R * R)
-        return (over | (forced & first)) & go, D
+        if first is not False:  # (a static False reads nothing from outside: see run below)
+            over = over | (forced & first)
+        return over & go, D
 
-    def separate(p, over, D):
+    def separate(p, over, D, k):
+        _, _, h, rand_dir, _ = k
         d = safe_norm(D)
         coincident = d < 2e-10
         u = jnp.where(coincident[..., None], rand_dir, D / jnp.where(coincident, 1.0, d)[..., None])
@@ -592,27 +596,39 @@ def resolve_collisions(pos, vel, radius, enabled, iters: int, force=None, u_sep=
         hit = cnt > 0
         return jnp.where(hit[:, None], tot / jnp.where(hit, cnt, 1.0)[:, None], p)
 
+    consts = (pair_ok, R, h, rand_dir, go)
     marked0 = jnp.zeros((N, N), bool)
     if early_exit:
-        over0, D0 = overlaps(pos, True)
+        over0, D0 = overlaps(pos, True, consts)
 
-        def cond(c):
-            i, _, _, over, _ = c
-            return (i < iters) & jnp.any(over)
+        def run(x):  # everything the loop reads is passed in (sparse_cond's rule needs it so)
+            p, over, D, k = x
 
-        def wbody(c):
-            i, p, marked, over, D = c
-            p = separate(p, over, D)
-            nover, nD = overlaps(p, False)
-            return i + 1, p, marked | over, nover, nD
+            def cond(c):
+                i, _, _, over, _ = c
+                return (i < iters) & jnp.any(over)
 
-        _, pos, marked, _, _ = jax.lax.while_loop(cond, wbody, (jnp.asarray(0), pos, marked0, over0, D0))
+            def wbody(c):
+                i, p, marked, over, D = c
+                p = separate(p, over, D, k)
+                nover, nD = overlaps(p, False, k)
+                return i + 1, p, marked | over, nover, nD
+
+            _, p, marked, _, _ = jax.lax.while_loop(cond, wbody, (jnp.asarray(0), p, jnp.zeros((N, N), bool), over, D))
+            return p, marked
+
+        # Under vmap only the worlds with an overlap run the loop (the others would run zero
+        # iterations: same result), so a batch pays for its few colliding worlds, not for all.
+        from jaxsoccer.sparse import sparse_cond
+
+        pos, marked = sparse_cond(jnp.any(over0), run, lambda x: (x[0], jnp.zeros((N, N), bool)),
+                                  (pos, over0, D0, consts))
     else:
 
         def fbody(i, c):
             p, marked = c
-            over, D = overlaps(p, i == 0)
-            return separate(p, over, D), marked | over
+            over, D = overlaps(p, i == 0, consts)
+            return separate(p, over, D, consts), marked | over
 
         pos, marked = jax.lax.fori_loop(0, iters, fbody, (pos, marked0))
     collided = jnp.any(marked, 1)

@@ -85,3 +85,37 @@ def test_ray_reach_equals_original_layout(seed, extras):
     # the test must be able to fail: some paths are reached, some are not
     g, fl = new[0]
     assert 0 < int(jnp.sum(g | fl)) < g.size
+
+
+def test_collision_loop_under_vmap_runs_only_colliding_worlds_with_unchanged_results():
+    """resolve_collisions under vmap runs its loop only for the worlds that overlap (sparse_cond);
+    the result must equal each world resolved on its own, and the fixed-iteration loop (the
+    differentiable form), for a batch where some worlds collide (some several times) and most not."""
+    from jaxsoccer import physics as ph
+
+    rng = np.random.default_rng(7)
+    B, N = 300, 6
+    pos = rng.uniform(-4.0, 4.0, (B, N, 2)).astype(np.float32)
+    pos[::3] *= 10.0  # spread out: no overlap in a third of the worlds
+    pos[1::7, 1] = pos[1::7, 0] + 0.05  # stacked pairs: several iterations
+    pos[1::7, 2] = pos[1::7, 0] - 0.05
+    vel = rng.normal(0.0, 0.5, (B, N, 2)).astype(np.float32)
+    radius = np.array([0.085] + [0.3] * (N - 1), np.float32)
+    enabled = np.ones((N,), bool)
+    u = rng.uniform(0.0, 1.0, (B, N)).astype(np.float32)
+
+    def f(early):
+        return jax.jit(jax.vmap(lambda p, v, s: ph.resolve_collisions(p, v, radius, enabled, 10, u_sep=s, early_exit=early)))
+
+    sparse = jax.device_get(f(True)(pos, vel, u))
+    dense = jax.device_get(f(False)(pos, vel, u))
+    one = jax.jit(lambda p, v, s: ph.resolve_collisions(p, v, radius, enabled, 10, u_sep=s, early_exit=True))
+    singles = [jax.device_get(one(pos[b], vel[b], u[b])) for b in range(0, B, 7)]
+    hits = sparse[2].any((1, 2))
+    assert 0.2 < hits.mean() < 0.9  # the batch mixes colliding and free worlds
+    for a, b in zip(sparse, dense):
+        np.testing.assert_allclose(a, b, rtol=0, atol=1e-6)
+    for k, b in enumerate(range(0, B, 7)):
+        for a, s in zip(sparse, singles[k]):
+            np.testing.assert_allclose(a[b], s, rtol=0, atol=1e-6)
+    np.testing.assert_array_equal(sparse[0][~hits], pos[~hits])  # free worlds untouched

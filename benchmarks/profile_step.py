@@ -1,0 +1,166 @@
+"""Where the time of one env step goes: each stage of ``SoccerEnv.step`` timed on its own, jitted
+and vmapped over a batch of mid-game states (one device), next to the whole step.
+
+Stages, in the order ``step`` runs them: key splitting, the controlled agents' action ->
+command compilation (``actions.agent_commands``), the scripted players' decisions
+(``npc.npc_commands``), the physics cycle (``physics.step`` with its noise draws; the default
+counter-based uniforms and, for comparison, ``jax.random`` threefry draws), the referee
+(``referee.analyse``), rewards, the observation features and the info dict (action masks), and
+the autoreset branch (the whole ``step`` minus ``step_env``). Each stage alone writes its outputs
+to memory, which inside the fused step it need not, so the stages add up to more than the step;
+the shares still say where the work is. Results: benchmarks/results/profile.json.
+
+    python -m benchmarks.profile_step [--scenarios 1v1,2v2,4v5] [--batch 8192] [--quick]
+"""
+from __future__ import annotations
+
+import argparse
+
+import jax
+import jax.numpy as jnp
+
+import jaxsoccer
+from benchmarks.common import machine_info, time_compiled, write_json
+from jaxsoccer import actions as act
+from jaxsoccer import npc, referee, rewards
+from jaxsoccer import physics as ph
+from jaxsoccer.fastrng import uniforms
+
+
+def _mid_game(env, params, B, warm_steps=30):
+    """B env states after ``warm_steps`` random legal actions (so ball, players and counters are
+    spread as in play), with a batch of next actions and keys."""
+    space = env.action_space(params)
+    masked = env.action_spec.mode == "high_level"
+
+    def sample(k, s):
+        return space.sample(k, mask=env.action_mask(s)) if masked else space.sample(k)
+
+    def one(key):
+        k0, key = jax.random.split(key)
+        _, st = env.reset(k0, params)
+
+        def body(c, _):
+            st, key = c
+            key, ka, ks = jax.random.split(key, 3)
+            _, st, *_ = env.step(ks, st, sample(ka, st), params)
+            return (st, key), None
+
+        (st, key), _ = jax.lax.scan(body, (st, key), None, length=warm_steps)
+        ka, ks = jax.random.split(key)
+        return st, sample(ka, st), ks
+
+    return jax.jit(jax.vmap(one))(jax.random.split(jax.random.PRNGKey(0), B))
+
+
+def stages(env, params):
+    """name -> (function of one env's inputs, names of its inputs), in step order."""
+    lay, cfg = env.layout, env.cfg
+    dense = cfg.differentiable
+    is_agent = jnp.asarray(lay.is_agent)
+    sides = [lay.side[s] for s in lay.agent_slots]
+
+    def keys(key):
+        k_step, k_reset = jax.random.split(key)
+        return jax.random.split(k_step, 3), k_reset
+
+    def agents(state, action, key):
+        return act.agent_commands(env.action_spec, state, action, params, lay, key, dense=dense)
+
+    def npcs(state, key):
+        return npc.npc_commands(state, params, lay, cfg.offense_team, cfg.defense_team, key, dense=dense)
+
+    def physics_fast(state, cmd, key):
+        u = uniforms(key, (lay.num_players + 1, ph.N_DRAWS), state.world.pos.dtype)
+        return ph.step(state.world, cmd, params.physics, uniforms=u, collision_iters=cfg.collision_iters,
+                       differentiable=dense)
+
+    def physics_threefry(state, cmd, key):
+        return ph.step(state.world, cmd, params.physics, key, collision_iters=cfg.collision_iters, differentiable=dense)
+
+    def physics_nonoise(state, cmd):
+        return ph.step(state.world, cmd, params.physics, collision_iters=cfg.collision_iters, differentiable=dense)
+
+    def ref(state, world):
+        return referee.analyse(state, world, params, lay)
+
+    def rew(state, world, status):
+        return rewards.compute(cfg.reward, state.reward_mem, world, status, lay.agent_slots, sides)
+
+    def obs(new):
+        return env.observe(new)
+
+    def info(new, status, o):
+        return env._info(new, status, o, {}, jnp.ones((env.num_agents,), bool))
+
+    def step_env(state, action, key):
+        return env.step_env(key, state, action, params)
+
+    def step(state, action, key):
+        return env.step(key, state, action, params)
+
+    return {
+        "keys": (keys, ("key",)),
+        "agent_commands": (agents, ("state", "action", "key")),
+        "npc_commands": (npcs, ("state", "key")),
+        "physics (fast uniforms)": (physics_fast, ("state", "cmd", "key")),
+        "physics (threefry)": (physics_threefry, ("state", "cmd", "key")),
+        "physics (no noise)": (physics_nonoise, ("state", "cmd")),
+        "referee": (ref, ("state", "world")),
+        "rewards": (rew, ("state", "world", "status")),
+        "features": (obs, ("new",)),
+        "info (masks)": (info, ("new", "status", "obs")),
+        "step_env": (step_env, ("state", "action", "key")),
+        "step": (step, ("state", "action", "key")),
+    }, is_agent
+
+
+def profile(scenario, B, reps, rng="fast"):
+    env, params = jaxsoccer.make(scenario, rng=rng)
+    state, action, key = _mid_game(env, params, B)
+    table, is_agent = stages(env, params)
+    v = lambda f: jax.jit(jax.vmap(f))
+    cmd_a, _ = v(table["agent_commands"][0])(state, action, key)
+    cmd_n, _ = v(table["npc_commands"][0])(state, key)
+    cmd = jax.tree.map(lambda a, n: jnp.where(is_agent, a, n), cmd_a, cmd_n)
+    world = v(table["physics (fast uniforms)"][0])(state, cmd, key)
+    status, new = v(table["referee"][0])(state, world)
+    obs = v(table["features"][0])(new)
+    inputs = dict(key=key, state=state, action=action, cmd=cmd, world=world, status=status, new=new, obs=obs)
+    rows = []
+    for name, (f, args) in table.items():
+        t = time_compiled(v(f), *[inputs[a] for a in args], reps=reps)
+        rows.append({"scenario": scenario, "stage": name, "batch": B, "median_us_per_env_step": 1e6 * t["median_s"] / B,
+                     "min_us": 1e6 * t["min_s"] / B, "max_us": 1e6 * t["max_s"] / B, "compile_s": t["compile_s"]})
+    step_us = next(r["median_us_per_env_step"] for r in rows if r["stage"] == "step")
+    env_us = next(r["median_us_per_env_step"] for r in rows if r["stage"] == "step_env")
+    rows.append({"scenario": scenario, "stage": "autoreset (step - step_env)", "batch": B,
+                 "median_us_per_env_step": step_us - env_us})
+    for r in rows:
+        r["share_of_step"] = r["median_us_per_env_step"] / step_us
+    return rows
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--scenarios", default="1v1,2v2,4v5")
+    ap.add_argument("--batch", type=int, default=8192)
+    ap.add_argument("--reps", type=int, default=5)
+    ap.add_argument("--quick", action="store_true", help="1v1 only, batch 1024")
+    a = ap.parse_args(argv)
+    scen = ["1v1"] if a.quick else a.scenarios.split(",")
+    B = 1024 if a.quick else a.batch
+    rows = []
+    for s in scen:
+        rs = profile(s, B, a.reps)
+        rows += rs
+        print(f"\n{s}, batch {B}, one device (us per env step, median; share of the whole step)")
+        for r in rs:
+            print(f"  {r['stage']:<30} {r['median_us_per_env_step']:8.3f} us  {100 * r['share_of_step']:5.1f} %")
+    path = write_json("profile_quick.json" if a.quick else "profile.json",
+                      {"benchmark": "profile_step", "machine": machine_info(), "results": rows})
+    print(f"\nwrote {path}")
+
+
+if __name__ == "__main__":
+    main()
