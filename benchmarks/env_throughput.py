@@ -77,7 +77,7 @@ def main(argv=None):
         P = env.layout.num_players
         for B in batches:
             T = 100 if a.quick else a.steps
-            T = max(50, min(T, 3_000_000 // max(B, 1)))  # keep a timed run to a few seconds
+            T = max(10, min(T, (600_000 // P) // max(B, 1)))  # a timed run of 1-5 s here (cost grows with players)
             keys = jax.random.split(jax.random.PRNGKey(0), B)
             roll = make_rollout(env, params, B, T)
             modes = [("1 device", jax.jit(roll))]

@@ -63,8 +63,9 @@ def main(argv=None):
         for noise in ((True,) if a.quick else (False, True)):  # quick: the env's setting (noise on)
             for B in batches:
                 T = a.steps if not a.quick else 200
-                if B * T > 4_000_000:  # keep each timed run to a few seconds on 2 cores
-                    T = max(100, 4_000_000 // B)
+                budget = 1_000_000 if P <= 4 else 300_000  # world-steps per timed run: 1-5 s here
+                if B * T > budget:
+                    T = max(20, budget // B)
                 t = time_compiled(make_run(B, T, P, noise), jax.random.PRNGKey(0))
                 r = rate(B * T, t)
                 row = dict(players=P, noise=noise, batch=B, steps=T, world_steps_per_s=r, compile_s=t["compile_s"], run_s=t["median_s"])

@@ -30,9 +30,10 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SUITE = {
     "calibration": ("benchmarks.calibration", [], ["--quick"], "calibration.json", "calibration_quick.json"),
     "physics": ("benchmarks.physics_throughput", [], ["--quick"], "physics.json", "physics_quick.json"),
-    "env_high": ("benchmarks.env_throughput", ["--scenarios", "1v0,1v1,2v2,3v3,4v5"], ["--quick", "--scenarios", "1v1"], "env.json", "env_quick.json"),
-    "env_low": ("benchmarks.env_throughput", ["--scenarios", "1v1,2v2", "--obs", "low_level", "--batches", "1024,8192", "--out", "env_low.json"], None, "env_low.json", None),
-    "env_pixels": ("benchmarks.env_throughput", ["--scenarios", "1v0,1v1", "--obs", "pixels", "--batches", "256,1024", "--out", "env_pixels.json"], None, "env_pixels.json", None),
+    "env_high": ("benchmarks.env_throughput", ["--scenarios", "1v0,1v1,2v2,3v3,4v5", "--batches", "1024,8192"], ["--quick", "--scenarios", "1v1"], "env.json", "env_quick.json"),
+    "env_1v1_batches": ("benchmarks.env_throughput", ["--scenarios", "1v1", "--batches", "1,64,16384", "--out", "env_1v1_batches.json"], None, "env_1v1_batches.json", None),
+    "env_low": ("benchmarks.env_throughput", ["--scenarios", "1v1,2v2", "--obs", "low_level", "--batches", "8192", "--out", "env_low.json"], None, "env_low.json", None),
+    "env_pixels": ("benchmarks.env_throughput", ["--scenarios", "1v0,1v1", "--obs", "pixels", "--batches", "1024", "--out", "env_pixels.json"], None, "env_pixels.json", None),
     "npc": ("benchmarks.npc_baselines", ["--cost-only"], ["--cost-only", "--quick"], "npc.json", "npc.json"),
     "train": ("benchmarks.train_throughput", [], ["--quick"], "train.json", "train_quick.json"),
     "profile": ("benchmarks.profile_step", ["--scenarios", "1v1,2v2,4v5"], None, "profile.json", None),
@@ -101,7 +102,7 @@ def summary(quick, mem):
             w = r["world_steps_per_s"]
             lines.append(f"| {r['players']} | {'on' if r['noise'] else 'off'} | {r['batch']} | {_fmt(w['median'])} [{_fmt(w['min'])}-{_fmt(w['max'])}] | {r['compile_s']:.1f} |")
         lines.append("")
-    for fname, title in ((pick("env.json", "env_quick.json"), "high-level features"), (None if quick else "env_low.json", "low-level features"), (None if quick else "env_pixels.json", "pixels")):
+    for fname, title in ((pick("env.json", "env_quick.json"), "high-level features"), (None if quick else "env_1v1_batches.json", "high-level features, 1v1 at more batch sizes"), (None if quick else "env_low.json", "low-level features"), (None if quick else "env_pixels.json", "pixels")):
         ev = _load(fname) if fname else None
         if not ev:
             continue
@@ -191,7 +192,8 @@ def plot(quick):
         return
     fig, ax = plt.subplots(figsize=(7, 4.5))
     series = {}
-    for r in (ev or {}).get("results", []):
+    extra = None if quick else _load("env_1v1_batches.json")
+    for r in (ev or {}).get("results", []) + (extra or {}).get("results", []):
         if r["devices"] == "python loop":
             continue
         series.setdefault(f"env {r['scenario']} ({r['devices']})", []).append((r["batch"], r["env_steps_per_s"]["median"]))
@@ -227,6 +229,8 @@ def main(argv=None):
     os.makedirs(RESULTS, exist_ok=True)
     mem = {}
     failed = []
+    prev = _load("suite_quick.json" if a.quick else "suite.json") if a.only else None
+    mem.update((prev or {}).get("memory", {}))  # --only: keep the other benchmarks' figures
     t0 = time.time()
     for n in names:
         module, full, quick, _, _ = SUITE[n]

@@ -9,8 +9,10 @@
 # Deviations from seed 002:
 #  - rewards scaled by 1e-3 for the learner (as in dqn_1v0.yaml); reported returns stay in env units;
 #  - replay 50,000 transitions (seed 002: 120,000) to keep the replay (~0.7 GB) and the final
-#    checkpoint small; 32 vectorised envs, one update of batch 32 per vectorised step (1 update per
-#    32 env steps), lr 3e-4 with Adam (seed 002: 2e-3);
+#    checkpoint small; 32 vectorised envs, two updates of batch 32 per vectorised step (2 updates
+#    per 32 env steps), lr 2.5e-4 with Adam (seed 002: 2e-3);
+#  - Double DQN with a Polyak target (tau 0.01), which dqn_1v0.yaml found to propagate the goal
+#    reward far better than hard copies (seed 002: DQN, hard target);
 #  - no legal-action mask (action_mask: false), as in seed 002: with seed 004's mask (kickable ->
 #    SHOOT / DRIBBLE, else MOVE) a uniformly random legal policy already scores ~98 % on 1v0, so the
 #    target would say nothing. Without it a uniformly random policy scores ~64 % (the rest run out
@@ -20,23 +22,24 @@ env:
   overrides: {obs: pixels, actions: high_level, action_set: seed002, action_mask: false, reward: seed002}
 algo:
   name: dqn
+  double: true
   gamma: 0.99
-  lr: 3.0e-4
+  lr: 2.5e-4
   batch_size: 32
   buffer_size: 50000
   learning_starts: 5000
   train_every: 1
-  gradient_steps: 1
+  gradient_steps: 2
   reward_scale: 0.001
-  target_update: hard
-  target_update_every: 250
+  target_update: polyak
+  tau: 0.01
   frame_stack: 4
   network: {torso: nature_cnn, hidden: [512]}
-  epsilon: {schedule: linear, start: 1.0, end: 0.02, steps: 50000}
+  epsilon: {schedule: linear, start: 1.0, end: 0.01, steps: 100000}
 train:
   seeds: 1
   num_envs: 32
-  total_env_steps: 200000
+  total_env_steps: 300000
   chunk_env_steps: 20000
   eval_episodes: 300
   eval_max_steps: 1000
