@@ -10,7 +10,7 @@ the autoreset branch (the whole ``step`` minus ``step_env``). Each stage alone w
 to memory, which inside the fused step it need not, so the stages add up to more than the step;
 the shares still say where the work is. Results: benchmarks/results/profile.json.
 
-    python -m benchmarks.profile_step [--scenarios 1v1,2v2,4v5] [--batch 8192] [--quick]
+    python -m benchmarks.profile_step [--scenarios 1v1,2v2] [--batch 8192] [--quick]
 """
 from __future__ import annotations
 
@@ -143,7 +143,7 @@ def profile(scenario, B, reps, rng="fast"):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--scenarios", default="1v1,2v2,4v5")
+    ap.add_argument("--scenarios", default="1v1,2v2")
     ap.add_argument("--batch", type=int, default=8192)
     ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--quick", action="store_true", help="1v1 only, batch 1024")

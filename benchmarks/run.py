@@ -36,7 +36,7 @@ SUITE = {
     "env_pixels": ("benchmarks.env_throughput", ["--scenarios", "1v0,1v1", "--obs", "pixels", "--batches", "1024", "--out", "env_pixels.json"], None, "env_pixels.json", None),
     "npc": ("benchmarks.npc_baselines", ["--cost-only"], ["--cost-only", "--quick"], "npc.json", "npc.json"),
     "train": ("benchmarks.train_throughput", [], ["--quick"], "train.json", "train_quick.json"),
-    "profile": ("benchmarks.profile_step", ["--scenarios", "1v1,2v2,4v5"], None, "profile.json", None),
+    "profile": ("benchmarks.profile_step", ["--scenarios", "1v1,2v2"], None, "profile.json", None),
 }
 
 _CHILD = (
