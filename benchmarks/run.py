@@ -202,7 +202,8 @@ def plot(quick):
             series.setdefault(f"physics {r['players']} players", []).append((r["batch"], r["world_steps_per_s"]["median"]))
     for k, pts in series.items():
         pts.sort()
-        ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", label=k)
+        ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="s" if k.startswith("physics") else "o",
+                linestyle="--" if k.startswith("physics") else ("-" if "2 devices" in k else ":"), label=k)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("batch size (games)")
