@@ -66,9 +66,9 @@ def _zeros_action(space):
 
 
 def run_policy(run_dir: str, point: int = 0, seed: int = 0):
-    """``(env, params, act, init_carry, trainer)`` for the greedy policy of a training run folder.
-    ``act`` is stateful through a carry (the frame stack): ``act(key, obs, state, carry) ->
-    (action, carry)``."""
+    """``(env, params, act, init_carry, push, trainer)`` for the greedy policy of a training run
+    folder. The policy reads a carry, the frame stack: ``init_carry(obs)`` starts it,
+    ``act(key, obs, state, carry) -> action`` and ``push(carry, obs) -> carry`` after each step."""
     from jaxsoccer.algos import common
     from jaxsoccer.evaluate import load_run
 
