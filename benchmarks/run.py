@@ -2,7 +2,7 @@
 memory is per benchmark and compile caches do not leak between them), then writes
 ``benchmarks/results/SUMMARY.md`` with tables and ``throughput.png`` (throughput against batch size).
 
-    python -m benchmarks.run            # the full suite (tens of minutes on 2 cores)
+    python -m benchmarks.run            # the full suite (over an hour on 2 cores)
     python -m benchmarks.run --quick    # one batch size, one scenario per family, one seed (< 3 min)
 
 Benchmarks: physics-only (physics_throughput), env per scenario and observation mode
