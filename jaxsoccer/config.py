@@ -160,6 +160,12 @@ class AlgoConfig:
     target_update_every: int = _f(1_000, _at_least(1), "hard target update period in gradient updates")
     tau: float = _f(0.005, _unit_open, "Polyak rate per gradient update")
     frame_stack: int = _f(1, _at_least(1), "observations stacked per input (seed 001: 32, seed 002: 4)")
+    advantage_learning: float = _f(0.0, lambda v: None if 0.0 <= v < 1.0 else "a number in [0, 1)",
+                                   "DQN: Bellemare et al.'s (2016) advantage learning, alpha: the target loses "
+                                   "alpha * (max_b Q_target(s, b) - Q_target(s, a)), which widens the action gaps "
+                                   "(argmax unchanged); 0 = off (plain Q-learning targets)")
+    n_step: int = _f(1, _at_least(1), "n-step returns: rewards summed over up to n steps of a stream (stopping at "
+                     "an episode end) before bootstrapping with gamma^n; 1 = one-step TD")
     bootstrap_on_truncation: bool = _f(False, None, "bootstrap through OUT_OF_TIME (papers: false)")
     adam_eps: float = _f(1e-8, _positive)
     reward_scale: float = _f(1.0, _positive, "rewards are multiplied by this before the learner sees them "
@@ -350,6 +356,11 @@ def _cross_checks(cfg: Config):
                           f"({a.epsilon.start!r})")
     if a.buffer_size < a.batch_size:
         raise ConfigError(f"algo.buffer_size: got {a.buffer_size!r}, allowed: >= algo.batch_size ({a.batch_size})")
+    if a.n_step > a.buffer_size:
+        raise ConfigError(f"algo.n_step: got {a.n_step!r}, allowed: <= algo.buffer_size ({a.buffer_size})")
+    if a.advantage_learning > 0 and a.name != "dqn":
+        raise ConfigError(f"algo.advantage_learning: got {a.advantage_learning!r}, allowed: 0 when algo.name is "
+                          f"{a.name!r} (it is a DQN option)")
     if a.name == "dqn" and a.form != "auto":
         raise ConfigError(f"algo.form: got {a.form!r}, allowed: 'auto' when algo.name is 'dqn'")
     # every sweep point must be a valid config

@@ -91,12 +91,37 @@ def test_dqn_recovers_q_values_on_all_probes():
     assert np.allclose(m["epsilon"][:, :, -1], 0.2)
 
 
-def test_double_dqn_recovers_q_values():
-    cfg = _dqn_cfg(double=True)
+def test_double_dqn_with_n_step_returns_recovers_q_values():
+    """Double DQN with 2-step returns: on these probes every window's return is the optimal one
+    (equal rewards for both actions, or one legal action), so Q* is still the fixed point."""
+    cfg = _dqn_cfg(double=True, n_step=2)
     names = ("two_step", "obs_action", "masked", "endless")
     bootstrap = (0.0, 0.0, 0.0, 1.0)
     tr, runner, m = _train_probes(cfg, names, bootstrap)
     _check_q_values(tr, runner, list(names), bootstrap)
+
+
+def test_advantage_learning_widens_action_gaps_and_keeps_the_greedy_action():
+    """Advantage learning (alpha = 0.5): on one-step probes the fixed point keeps the optimal
+    action's value and moves a suboptimal one to Q = (r - alpha * max) / (1 - alpha), i.e. the
+    action gap grows by 1 / (1 - alpha); where both actions are equal, Q = Q*. 'masked' checks
+    that the max runs over the legal actions stored with each observation."""
+    alpha = 0.5
+    cfg = _dqn_cfg(advantage_learning=alpha)
+    names = ("obs_action", "action_reward", "two_step", "masked")
+    tr, runner, m = _train_probes(cfg, names, (0.0,) * 4)
+    assert runner.buffer.data.mask is not None
+    low = (-1 - alpha * 1) / (1 - alpha)  # reward -1 against a best value of 1: -3
+    want = {"obs_action": [[1, low], [low, 1]], "action_reward": [[low, 1]], "two_step": [[GAMMA, GAMMA], [1, 1]],
+            "masked": [[GAMMA, GAMMA], [1, None]]}
+    for i, name in enumerate(names):
+        table = P.DISCRETE_PROBES[name]().obs_table
+        for seed in range(SEEDS):
+            q = np.asarray(tr.learner.q_values(_policy(tr, runner, i, seed), table[:, None, :]))
+            for st, row in enumerate(want[name]):
+                for a, v in enumerate(row):
+                    if v is not None:
+                        assert abs(q[st, a] - v) < 0.2, (name, seed, st, a, q[st], row)
 
 
 def test_dueling_ddqn_with_frame_stack_and_success_replay():

@@ -184,6 +184,60 @@ def test_frame_stacks_at_episode_boundaries():
     assert int(age.min()) == 2
 
 
+def _trunc_row(n, value, t=0, term=False, trunc=False, next_value=None):
+    return _row(n, value, t=t, term=term, next_value=next_value).replace(truncated=jnp.full((n,), trunc))
+
+
+def test_n_step_returns_stop_at_episode_ends_and_at_the_newest_row():
+    """k = 2, n = 3, gamma = 0.5, one stream. Episode 1: obs/reward 10, 11, 12 (terminal, final obs
+    13); episode 2: 20 (truncated, final obs 21); episode 3: 30, 31 (still running: 31 is newest)."""
+    buf = B.init(_row(1, 0.0), rows=16)
+    seq = [(10, 0, False, False, 11), (11, 1, False, False, 12), (12, 2, True, False, 13),
+           (20, 0, False, True, 21), (30, 0, False, False, 31), (31, 1, False, False, 32)]
+    for v, t, term, trunc, nv in seq:
+        buf = B.add(buf, _trunc_row(1, float(v), t=t, term=term, trunc=trunc, next_value=float(nv)))
+    rows, cols = jnp.arange(6), jnp.zeros(6, jnp.int32)
+    one = B.gather(buf, rows, cols, k=2)
+    b = B.gather(buf, rows, cols, k=2, n_step=3, gamma=0.5)
+    assert one.discount is None
+    np.testing.assert_allclose(np.asarray(b.reward), [10 + 5.5 + 3, 11 + 6, 12, 20, 30 + 15.5, 31])
+    np.testing.assert_allclose(np.asarray(b.discount), [0.125, 0.25, 0.5, 0.5, 0.25, 0.5])
+    np.testing.assert_array_equal(np.asarray(b.terminated), [True, True, True, False, False, False])
+    np.testing.assert_array_equal(np.asarray(b.truncated), [False, False, False, True, False, False])
+    # the observation stack is the sampled row's; the next stack is the last row read's
+    np.testing.assert_array_equal(np.asarray(b.obs), np.asarray(one.obs))
+    np.testing.assert_array_equal(np.asarray(b.next_obs[..., 0]), [[12, 13], [12, 13], [12, 13], [20, 21],
+                                                                    [31, 32], [31, 32]])
+    np.testing.assert_array_equal(np.asarray(b.action), np.asarray(one.action))
+    # the learners bootstrap with gamma^m from the batch, gamma itself for one-step batches
+    hp = type("HP", (), {"gamma": 0.9})()
+    assert common.bootstrap_discount(hp, one) == 0.9
+    assert common.bootstrap_discount(hp, b) is b.discount
+    # a full, wrapped buffer: the window reads forward across the physical end of the ring
+    ring = B.init(_row(1, 0.0), rows=4)
+    for i in range(6):
+        ring = B.add(ring, _row(1, float(i), t=i))
+    w = B.gather(ring, jnp.array([3, 0]), jnp.zeros(2, jnp.int32), k=1, n_step=3, gamma=1.0)
+    np.testing.assert_allclose(np.asarray(w.reward), [3 + 4 + 5, 4 + 5])  # row 3 holds 3, rows 0, 1 hold 4, 5
+
+
+def test_success_replay_n_step_windows_stay_inside_committed_episodes():
+    E, C = 1, 8
+    sb = B.success_init(jax.tree_util.tree_map(lambda x: x[:, None], _row(1, 0.0)), C)
+    # (100, 101, 102: GOAL), (200, 201: no goal, dropped), (300, 301: GOAL)
+    for base, n, goal in [(100, 3, True), (200, 2, False), (300, 2, True)]:
+        for t in range(n):
+            end = t == n - 1
+            step = jax.tree_util.tree_map(lambda x: x[:, None], _row(1, float(base + t), t=t, term=end and goal,
+                                                                     next_value=float(base + t + 1)))
+            step = step.replace(truncated=jnp.full((1, 1), end and not goal))
+            sb = B.success_add(sb, step, jnp.array([end]), jnp.array([end and goal]))
+    b = B.success_sample(sb, jax.random.PRNGKey(0), 512, k=1, n_step=3, gamma=1.0)
+    got = dict(zip(np.asarray(b.obs[:, -1, 0]).astype(int), np.asarray(b.reward)))
+    assert got == {100: 303, 101: 203, 102: 102, 300: 601, 301: 301}
+    assert bool(np.all(np.asarray(b.terminated)))
+
+
 def test_success_replay_holds_exactly_the_goal_episodes_in_order():
     E, C = 2, 6
     ex = jax.tree_util.tree_map(lambda x: x.reshape((E, 1) + x.shape[1:]), _row(E, 0.0))

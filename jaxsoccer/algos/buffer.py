@@ -15,6 +15,14 @@ env has its own ring ``(C, A, ...)``: the running episode is written *tentativel
 committed rows (``pending`` of them); on GOAL the pointer advances over them (commit), on any other
 end they are dropped. Tentative rows may overwrite the oldest committed rows, so the committed size
 shrinks accordingly and no overwritten row is ever sampled. Cost per step: O(num_envs * A).
+
+n-step returns. With ``n_step = n > 1`` a sampled transition at row ``i`` reads the rows
+``i .. i + n - 1`` of its stream and stops early at the first episode end (terminated or
+truncated) or at the newest stored row: its reward is ``sum_j gamma^j r_{i+j}`` over the ``m``
+rows read, its next-observation stack, flags and legal mask are those of the last row read, and
+``Batch.discount = gamma^m`` replaces ``gamma`` in the learner's bootstrap. The window never
+crosses an episode end, so the success rings (whose committed episodes all end) need no extra
+bookkeeping. Uncorrected for the off-policy actions inside the window, as in Rainbow.
 """
 from __future__ import annotations
 
@@ -35,6 +43,7 @@ class Transition:
     truncated: jax.Array  # () bool
     next_mask: jax.Array  # (n_actions,) bool legal actions in the next state (final mask at an end)
     t: jax.Array  # () int32 step of ``obs`` within its episode (0 = reset observation)
+    mask: jax.Array = None  # (n_actions,) bool legal actions at ``obs``; stored only when a learner needs it
 
 
 @struct.dataclass
@@ -48,6 +57,8 @@ class Batch:
     terminated: jax.Array
     truncated: jax.Array
     next_mask: jax.Array
+    discount: jax.Array = None  # (B,) gamma^m of an n-step sample; None (one-step): the learner's gamma
+    mask: jax.Array = None  # (B, n_actions) legal actions at ``obs`` when the replay stores them
 
 
 @struct.dataclass
@@ -100,17 +111,62 @@ def _stacks(obs_at, next_obs, t, age, k: int):
     return obs, nxt
 
 
-def gather(buf: ReplayBuffer, rows, cols, k: int = 1, age=None) -> Batch:
-    """Transitions at ``(rows, cols)`` with frame stacks of depth ``k``. ``age``: rows between the
-    oldest stored row and ``rows`` (defaults to the true age)."""
+def _window(n: int, gamma, field_at, valid_at):
+    """The n-step window of a batch of samples: ``field_at(j, name)`` reads a field ``j`` rows
+    after the sampled one, ``valid_at(j)`` says whether that row is stored. Returns ``(reward sum,
+    index of the last row read (B,), discount gamma^m (B,))``."""
+    total = field_at(0, "reward").astype(jnp.float32)
+    disc = jnp.full(total.shape, gamma, jnp.float32)
+    last = jnp.zeros(total.shape, jnp.int32)
+    alive = ~(field_at(0, "terminated") | field_at(0, "truncated"))
+    for j in range(1, n):
+        take = alive & valid_at(j)
+        total = total + jnp.where(take, disc * field_at(j, "reward"), 0.0)
+        last = jnp.where(take, j, last)
+        disc = jnp.where(take, disc * gamma, disc)
+        alive = take & ~(field_at(j, "terminated") | field_at(j, "truncated"))
+    return total, last, disc
+
+
+def _batch(obs_at, field, next_obs, t, age, k: int, n: int, gamma, valid_at) -> Batch:
+    """A :class:`Batch` from per-store accessors: ``obs_at(back, fwd)`` the raw observation
+    ``back`` rows before / ``fwd`` rows after each sample, ``field(name, fwd)`` any other field,
+    ``valid_at(j)`` whether the row ``j`` after is stored (``fwd`` is an int or a per-sample
+    array; ``field`` gives None for a field the store does not hold). ``n == 1`` is the one-step batch (``discount`` None)."""
+    obs, nxt = _stacks(lambda back: obs_at(back, 0), next_obs(0), t(0), age, k)
+    mask = field("mask", 0)
+    if n == 1:
+        return Batch(obs=obs, action=field("action", 0), reward=field("reward", 0), next_obs=nxt,
+                     terminated=field("terminated", 0), truncated=field("truncated", 0),
+                     next_mask=field("next_mask", 0), mask=mask)
+    reward, last, disc = _window(n, gamma, lambda j, name: field(name, j), valid_at)
+    _, nxt = _stacks(lambda back: obs_at(back, last), next_obs(last), t(last), age + last, k)
+    return Batch(obs=obs, action=field("action", 0), reward=reward, next_obs=nxt,
+                 terminated=field("terminated", last), truncated=field("truncated", last),
+                 next_mask=field("next_mask", last), discount=disc, mask=mask)
+
+
+def _at(x, index):
+    """``index(x)``, or None for a field the store does not hold."""
+    return None if x is None else index(x)
+
+
+def gather(buf: ReplayBuffer, rows, cols, k: int = 1, age=None, n_step: int = 1, gamma=None) -> Batch:
+    """Transitions at ``(rows, cols)`` with frame stacks of depth ``k`` (and ``n_step`` returns
+    discounted by ``gamma``, see the module doc). ``age``: rows between the oldest stored row and
+    ``rows`` (defaults to the true age)."""
     r = capacity_rows(buf)
     d = buf.data
     if age is None:
         age = (rows - (buf.ptr - buf.size)) % r
-    obs, nxt = _stacks(lambda back: d.obs[(rows - back) % r, cols], d.next_obs[rows, cols], d.t[rows, cols], age, k)
-    return Batch(obs=obs, action=d.action[rows, cols], reward=d.reward[rows, cols], next_obs=nxt,
-                 terminated=d.terminated[rows, cols], truncated=d.truncated[rows, cols],
-                 next_mask=d.next_mask[rows, cols])
+
+    def row(fwd):
+        return (rows + fwd) % r
+
+    return _batch(obs_at=lambda back, fwd: d.obs[(rows + fwd - back) % r, cols],
+                  field=lambda name, fwd: _at(getattr(d, name), lambda x: x[row(fwd), cols]),
+                  next_obs=lambda fwd: d.next_obs[row(fwd), cols], t=lambda fwd: d.t[row(fwd), cols],
+                  age=age, k=k, n=n_step, gamma=gamma, valid_at=lambda j: age + j < buf.size)
 
 
 def sample_indices(buf: ReplayBuffer, key, batch: int, k: int = 1):
@@ -126,10 +182,10 @@ def sample_indices(buf: ReplayBuffer, key, batch: int, k: int = 1):
     return rows, cols, age
 
 
-def sample(buf: ReplayBuffer, key, batch: int, k: int = 1) -> Batch:
-    """A uniform minibatch; O(batch * k), independent of the capacity."""
+def sample(buf: ReplayBuffer, key, batch: int, k: int = 1, n_step: int = 1, gamma=None) -> Batch:
+    """A uniform minibatch; O(batch * (k + n_step)), independent of the capacity."""
     rows, cols, age = sample_indices(buf, key, batch, k)
-    return gather(buf, rows, cols, k, age)
+    return gather(buf, rows, cols, k, age, n_step, gamma)
 
 
 # ---------------------------------------------------------------------------------------------
@@ -184,7 +240,7 @@ def success_committed(sb: SuccessBuffer, env: int):
     return jax.tree_util.tree_map(lambda x: np.asarray(x[env])[idx], sb.data)
 
 
-def success_sample(sb: SuccessBuffer, key, batch: int, k: int = 1) -> Batch:
+def success_sample(sb: SuccessBuffer, key, batch: int, k: int = 1, n_step: int = 1, gamma=None) -> Batch:
     """Uniform over the committed success transitions (garbage-free but meaningless when empty:
     callers mix it in only when :func:`success_total` > 0)."""
     c = sb.data.reward.shape[1]
@@ -198,11 +254,14 @@ def success_sample(sb: SuccessBuffer, key, batch: int, k: int = 1) -> Batch:
     pos = (sb.head[env] - sb.size[env] + off) % c
     agent = jax.random.randint(ka, (batch,), 0, a_n)
     d = sb.data
-    obs, nxt = _stacks(lambda back: d.obs[env, (pos - back) % c, agent], d.next_obs[env, pos, agent],
-                       d.t[env, pos, agent], off, k)
-    return Batch(obs=obs, action=d.action[env, pos, agent], reward=d.reward[env, pos, agent], next_obs=nxt,
-                 terminated=d.terminated[env, pos, agent], truncated=d.truncated[env, pos, agent],
-                 next_mask=d.next_mask[env, pos, agent])
+
+    def at(fwd):
+        return (pos + fwd) % c
+
+    return _batch(obs_at=lambda back, fwd: d.obs[env, (pos + fwd - back) % c, agent],
+                  field=lambda name, fwd: _at(getattr(d, name), lambda x: x[env, at(fwd), agent]),
+                  next_obs=lambda fwd: d.next_obs[env, at(fwd), agent], t=lambda fwd: d.t[env, at(fwd), agent],
+                  age=off, k=k, n=n_step, gamma=gamma, valid_at=lambda j: off + j < sb.size[env])
 
 
 def mix(key, main: Batch, success: Batch, prob, success_available) -> Batch:

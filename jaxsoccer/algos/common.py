@@ -96,3 +96,9 @@ def wilson_interval(successes: int, n: int, z: float = 1.959963984540054):
     centre = (p + z * z / (2 * n)) / denom
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
     return max(0.0, centre - half), min(1.0, centre + half)
+
+
+def bootstrap_discount(hp, batch):
+    """The discount of the bootstrap term: ``hp.gamma`` for one-step batches, the per-sample
+    ``gamma^m`` of an n-step batch (``batch.discount``)."""
+    return hp.gamma if batch.discount is None else batch.discount

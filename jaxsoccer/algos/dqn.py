@@ -7,6 +7,10 @@
   (the final transition's mask is ``info["final_action_mask"]``, stored in the replay).
 * Target network: hard copy every ``target_update_every`` gradient updates, or Polyak with ``tau``.
 * Loss Huber (``huber_delta``) or MSE; optional global-norm clipping; Adam via optax.
+* n-step returns (``algo.n_step``, built by the replay: ``batch.discount``) and Bellemare et al.'s
+  (2016) advantage learning (``algo.advantage_learning`` = alpha): the target loses
+  ``alpha * (max_b Q_target(s, b) - Q_target(s, a))`` over the legal ``b``, which keeps the greedy
+  action and widens the gaps to the others by about ``1 / (1 - alpha)``.
 * ``bootstrap_on_truncation`` (traced 0/1): whether OUT_OF_TIME bootstraps; the papers treat every
   trial end as terminal (0).
 """
@@ -40,7 +44,8 @@ def make_optimizer(hp, lr, clip: bool) -> optax.GradientTransformation:
 
 def td_targets(q_next_target, q_next_online, reward, terminated, truncated, next_mask, gamma,
                bootstrap_on_truncation, double: bool):
-    """One-step targets ``r + gamma * not_end * Q_target(s', a*)``.
+    """TD targets ``r + gamma * not_end * Q_target(s', a*)`` (one-step, or n-step with ``r`` the
+    discounted sum and ``gamma`` the per-sample ``gamma^m``).
 
     ``a*`` = legal argmax of the online net (double) or of the target net (vanilla). ``not_end``
     is 0 on ``terminated`` and, unless ``bootstrap_on_truncation``, on ``truncated``.
@@ -117,7 +122,12 @@ class DQN:
         q_next_t = self.net.apply(ls.target_params, batch.next_obs)
         q_next_o = self.net.apply(ls.params, batch.next_obs) if self.algo.double else None
         y = td_targets(q_next_t, q_next_o, batch.reward, batch.terminated, batch.truncated, batch.next_mask,
-                       hp.gamma, hp.bootstrap_on_truncation, self.algo.double)
+                       common.bootstrap_discount(hp, batch), hp.bootstrap_on_truncation, self.algo.double)
+        alpha = self.algo.advantage_learning
+        if alpha > 0:
+            q_t = self.net.apply(ls.target_params, batch.obs)
+            q_t_sa = jnp.take_along_axis(q_t, batch.action[:, None].astype(jnp.int32), axis=-1)[:, 0]
+            y = y - alpha * (common.masked_max(q_t, batch.mask) - q_t_sa)
         y = jax.lax.stop_gradient(y)
 
         def loss_fn(params):

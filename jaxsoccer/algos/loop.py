@@ -118,6 +118,8 @@ class Trainer:
         # gradient updates of the whole run (after learning_starts): the horizon of algo.lr_end
         self.learner.lr_decay_updates = max(1, (self.total_env_steps - a.learning_starts) // self.steps_per_iter
                                             * a.gradient_steps)
+        # the replay keeps the legal mask of each observation only for advantage learning's max
+        self.stores_mask = a.name == "dqn" and a.advantage_learning > 0
         self.streams = self.E * self.num_agents
         self.buffer_rows = B.num_rows(a.buffer_size, self.streams)
         self.success_rows = B.num_rows(a.success_replay.capacity, self.E) if a.success_replay.enabled else 0
@@ -174,6 +176,7 @@ class Trainer:
             truncated=jnp.zeros(lead, bool),
             next_mask=jnp.zeros(lead + (self.mask_dim,), bool),
             t=jnp.zeros(lead, jnp.int32),
+            mask=jnp.zeros(lead + (self.mask_dim,), bool) if self.stores_mask else None,
         )
 
     def init(self, key, hp: H.HParams, env_params=None) -> RunnerState:
@@ -239,7 +242,8 @@ class Trainer:
         bcast = lambda x: jnp.broadcast_to(x[:, None], (E, A))
         row = B.Transition(obs=runner.stack[:, :, -1], action=stored, reward=reward * self.cfg.algo.reward_scale,
                            next_obs=info["final_obs"].astype(self.obs_dtype), terminated=bcast(term),
-                           truncated=bcast(trunc), next_mask=final_mask, t=bcast(runner.t))
+                           truncated=bcast(trunc), next_mask=final_mask, t=bcast(runner.t),
+                           mask=runner.mask if self.stores_mask else None)
         buf = B.add(runner.buffer, jax.tree_util.tree_map(lambda x: x.reshape((E * A,) + x.shape[2:]), row))
         suc = runner.success
         if suc is not None:
@@ -281,9 +285,9 @@ class Trainer:
     def update_step(self, runner: RunnerState, keys, hp, acc):
         """One (masked until ``learning_starts``) gradient update from the replay."""
         a = self.cfg.algo
-        batch = B.sample(runner.buffer, keys[0], a.batch_size, self.k)
+        batch = B.sample(runner.buffer, keys[0], a.batch_size, self.k, a.n_step, hp.gamma)
         if runner.success is not None:
-            sb = B.success_sample(runner.success, keys[1], a.batch_size, self.k)
+            sb = B.success_sample(runner.success, keys[1], a.batch_size, self.k, a.n_step, hp.gamma)
             batch = B.mix(keys[2], batch, sb, hp.success_prob, B.success_total(runner.success) > 0)
         new_ls, info = self.learner.update(runner.learner, hp, batch)
         ready = (runner.env_steps >= a.learning_starts) & (runner.buffer.size > 0)

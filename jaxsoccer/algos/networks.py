@@ -81,6 +81,46 @@ def make_torso(name: str, input_ndim: int, act: str, init: str) -> nn.Module:
 register_torso("mlp", lambda input_ndim, act, init: Flatten(input_ndim))
 
 
+def conv_valid(x, kernel, stride: int):
+    """A ``VALID`` 2-D convolution, NHWC input ``(N, H, W, C)`` and HWIO ``kernel (k, k, C, F)``,
+    written as space-to-depth + shifted slices + one matrix product (the same function as
+    ``lax.conv_general_dilated``, to float rounding).
+
+    Why: inside the training loop's ``lax.scan`` XLA's CPU convolutions (and their weight
+    gradients) ran about 5x slower than the same update outside a loop; slices, reshapes and a
+    dot do not. Needs ``k % stride == 0`` (true of the Nature layers); other shapes use the conv.
+    """
+    n, h, w, c = x.shape
+    k, f = kernel.shape[0], kernel.shape[-1]
+    s = int(stride)
+    if k % s:
+        return jax.lax.conv_general_dilated(x, kernel, (s, s), "VALID", dimension_numbers=("NHWC", "HWIO", "NHWC"))
+    oh, ow, kb = (h - k) // s + 1, (w - k) // s + 1, k // s
+    hb, wb = oh - 1 + kb, ow - 1 + kb  # s x s blocks the output reads
+    x = x[:, : hb * s, : wb * s].reshape(n, hb, s, wb, s, c).transpose(0, 1, 3, 2, 4, 5)
+    x = x.reshape(n, hb, wb, s * s * c)
+    cols = jnp.concatenate([x[:, i : i + oh, j : j + ow] for i in range(kb) for j in range(kb)], -1)
+    kr = kernel.reshape(kb, s, kb, s, c, f).transpose(0, 2, 1, 3, 4, 5).reshape(kb * kb * s * s * c, f)
+    return cols @ kr
+
+
+class ConvValid(nn.Module):
+    """``VALID`` convolution layer (params ``kernel (k, k, C, F)``, ``bias (F,)``, as ``nn.Conv``)
+    computed by :func:`conv_valid`."""
+
+    features: int
+    kernel_size: int
+    stride: int
+    kinit: str = "lecun"
+
+    @nn.compact
+    def __call__(self, x):
+        k = self.kernel_size
+        kernel = self.param("kernel", kernel_init(self.kinit), (k, k, x.shape[-1], self.features))
+        bias = self.param("bias", nn.initializers.zeros, (self.features,))
+        return conv_valid(x, kernel, self.stride) + bias
+
+
 class ConvTorso(nn.Module):
     """A convolutional torso for stacks of grayscale images ``(..., k, H, W)`` (uint8 levels, or
     floats on the same 0..255 scale): the input is scaled to [0, 1], the k frames become the
@@ -100,8 +140,7 @@ class ConvTorso(nn.Module):
         x = jnp.transpose(x, (0, 2, 3, 1))  # frames -> channels
         f = activation(self.act)
         for i, (feat, ker, stride) in enumerate(self.convs):
-            x = f(nn.Conv(feat, (ker, ker), strides=(stride, stride), padding="VALID",
-                          kernel_init=kernel_init(self.kinit), name=f"conv_{i}")(x))
+            x = f(ConvValid(feat, ker, stride, self.kinit, name=f"conv_{i}")(x))
         return x.reshape(lead + (-1,))
 
 
