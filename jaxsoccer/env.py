@@ -24,7 +24,10 @@ hidden NOOP cycles before the next trial's first observation; jaxsoccer resets w
 ended the trial. Episode lengths therefore count the cycles of play only.
 
 Scripted players act inside ``step`` from the same state, so one step advances the whole game by
-one cycle.
+one cycle, or by ``action_repeat`` cycles (EnvConfig; default 1) during which the agents hold their
+action (the frame skip of Atari DQN): the step then ends early at the end of a trial, its reward
+(and each of ``reward_terms``) is the sum over the cycles played, and everything else is as after
+the last cycle played.
 """
 from __future__ import annotations
 
@@ -117,7 +120,31 @@ class SoccerEnv:
         return state.replace(reward_mem=mem, last_action_ok=ok)
 
     def step_env(self, key, state: EnvState, action, params: EnvParams):
-        """One cycle without reset: (obs, state, reward, terminated, truncated, info)."""
+        """One step without reset: (obs, state, reward, terminated, truncated, info). A step is one
+        cycle, or ``action_repeat`` cycles of the same action, stopping at a trial end."""
+        n = self.cfg.action_repeat
+        if n == 1:
+            return self._cycle(key, state, action, params)
+        keys = jax.random.split(key, n)
+        first = self._cycle(keys[0], state, action, params)
+
+        def more(out, k):
+            obs, st, rew, term, trunc, info = out
+            ended = term | trunc
+            nxt = self._cycle(k, st, action, params)
+            keep = lambda old, new: jax.tree.map(lambda a, b: jnp.where(ended, a, b), old, new)
+            info2 = dict(keep(info, nxt[5]))
+            info2["reward_terms"] = jax.tree.map(lambda a, b: a + jnp.where(ended, 0.0, b).astype(a.dtype),
+                                                 info["reward_terms"], nxt[5]["reward_terms"])
+            rew2 = rew + jnp.where(ended, 0.0, nxt[2]).astype(rew.dtype)
+            obs2, st2, term2, trunc2 = keep((obs, st, term, trunc), (nxt[0], nxt[1], nxt[3], nxt[4]))
+            return (obs2, st2, rew2, term2, trunc2, info2), None
+
+        out, _ = jax.lax.scan(more, first, keys[1:])
+        return out
+
+    def _cycle(self, key, state: EnvState, action, params: EnvParams):
+        """One server cycle without reset."""
         act.validate(self.action_spec, action)
         k_npc, k_act, k_phys = jax.random.split(key, 3)
         lay = self.layout

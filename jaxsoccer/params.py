@@ -74,6 +74,9 @@ class EnvConfig:
     # random numbers of the physics noise: 'fast' (a counter-based hash of the step key, see
     # jaxsoccer.fastrng) or 'threefry' (jax.random, several times costlier per step)
     rng: str = "fast"
+    # cycles per env step: the agents' action is held for this many server cycles (the Atari DQN's
+    # frame skip), stopping at the end of a trial; rewards are summed over the cycles. 1 = HFO.
+    action_repeat: int = 1
 
     def __post_init__(self):
         for f in ("offense_agents", "offense_npcs", "defense_agents", "defense_npcs"):
@@ -106,6 +109,9 @@ class EnvConfig:
         _choice("rng", self.rng, ("fast", "threefry"))
         if self.collision_iters < 1:
             raise ValueError(f"EnvConfig.collision_iters = {self.collision_iters} must be >= 1")
+        if not isinstance(self.action_repeat, (int, np.integer)) or isinstance(self.action_repeat, bool) \
+                or self.action_repeat < 1:
+            raise ValueError(f"EnvConfig.action_repeat = {self.action_repeat!r} must be an integer >= 1 (cycles per step)")
 
     @property
     def num_agents(self) -> int:

@@ -124,6 +124,32 @@ def test_time_limit_truncates_only():
     assert seen[5] == (OUT_OF_TIME, False, True) and all(x == (IN_GAME, False, False) for x in seen[:5])
 
 
+def test_action_repeat_holds_the_action_and_stops_at_the_trial_end():
+    """action_repeat = 3: one step is three cycles of the same action with the step key split in
+    three; rewards (and reward terms) sum over the cycles; a trial that ends on the second cycle
+    ends the step there (its state, status and final observation)."""
+    for frames, cycles in ((50, 3), (1, 2)):  # frames_per_trial = F ends the trial on cycle F + 1
+        env3, params = jaxsoccer.make("1v0", action_repeat=3, frames_per_trial=frames, untouched_time=-1,
+                                      reward="seed002")
+        env1, _ = jaxsoccer.make("1v0", frames_per_trial=frames, untouched_time=-1, reward="seed002")
+        _, s = env1.reset(jax.random.PRNGKey(3), params)
+        move = jnp.asarray([env1.action_spec.table.index((8, 0))], jnp.int32)  # MOVE
+        o3, s3, r3, t3, tr3, i3 = jax.jit(env3.step_env)(jax.random.PRNGKey(4), s, move, params)
+        st, total, terms, cycle = s, 0.0, None, jax.jit(env1.step_env)
+        for k in jax.random.split(jax.random.PRNGKey(4), 3)[:cycles]:
+            o1, st, r1, t1, tr1, i1 = cycle(k, st, move, params)
+            total = total + r1
+            terms = i1["reward_terms"] if terms is None else jax.tree.map(jnp.add, terms, i1["reward_terms"])
+        chex.assert_trees_all_close((o3, s3, t3, tr3, i3["status"], i3["final_obs"]),
+                                    (o1, st, t1, tr1, i1["status"], i1["final_obs"]), atol=1e-5)
+        np.testing.assert_allclose(np.asarray(r3), np.asarray(total), rtol=1e-6)
+        chex.assert_trees_all_close(i3["reward_terms"], terms, rtol=1e-6)
+        assert int(s3.stats.length) == int(s.stats.length) + cycles
+        assert bool(tr3) == (cycles == 2)
+    with pytest.raises(ValueError, match="action_repeat = 0"):
+        jaxsoccer.make("1v0", action_repeat=0)
+
+
 def test_determinism_and_spawn_variety():
     env, params, reset, step = compiled("2v2", "low_level", "high_level")
 

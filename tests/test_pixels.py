@@ -60,7 +60,9 @@ def test_players_and_ball_are_discs_of_their_own_levels():
     assert img2[30, 20] == pixels.BALL and 0 < np.sum(img2 == pixels.OFFENSE) < np.sum(img == pixels.OFFENSE)
 
 
-def test_pixel_env_observations_inside_the_jitted_step():
+def test_pixel_env_observations_are_the_rendered_world():
+    """Reset observations of the pixel mode (jitted, batched) are the renderer's frames of the
+    world; the training-loop test below steps the pixel env inside the compiled loop."""
     env, params = jaxsoccer.make("1v1", obs="pixels")
     keys = jax.random.split(jax.random.PRNGKey(0), 3)
     obs, state = jax.jit(jax.vmap(env.reset, (0, None)))(keys, params)
@@ -73,9 +75,6 @@ def test_pixel_env_observations_inside_the_jitted_step():
         want = _frame(w.ball_pos, w.pos, np.asarray(env.layout.side), w.enabled)
         np.testing.assert_array_equal(o[i, 0], want)
         assert np.any(o[i, 0] == pixels.OFFENSE) and np.any(o[i, 0] == pixels.DEFENSE) and np.any(o[i, 0] == pixels.BALL)
-    act = jnp.zeros((3,) + tuple(env.action_space(params).shape), jnp.int32)
-    obs2, *_ = jax.jit(jax.vmap(env.step, (0, 0, 0, None)))(keys, state, act, params)
-    assert obs2.shape == obs.shape and obs2.dtype == jnp.uint8
 
 
 @pytest.mark.parametrize("shape,feat,ker,stride", [((2, 84, 84, 4), 16, 8, 4), ((2, 20, 20, 16), 32, 4, 2),
