@@ -129,6 +129,7 @@ def run_one(name, runs_dir, quick, steps=None, seeds=None, ingest=None):
         "budget_capped": bool(quick or (run.get("total_env_steps_per_seed") or 0) < cfg_steps
                               or (run.get("seeds") or 1) < cfg_seeds),
         "training_rate_last_chunk": _last_training_rate(out, metric),
+        "eval_epsilon": ev.get("eval_epsilon", 0.0),
     }
     if target is not None:
         tm, tv = target
@@ -150,6 +151,8 @@ def table(rows):
         ci = r["ci95"] or [float("nan"), float("nan")]
         label = "defense success" if r["metric"] == "defense_success_rate" else "goals"
         met = "" if "target_met" not in r else (" (target met)" if r["target_met"] else " (target missed)")
+        if r.get("eval_epsilon"):
+            met += f" (epsilon-greedy {r['eval_epsilon']:g})"
         base = "" if r["npc_baseline"] is None else f"{100 * r['npc_baseline']:.1f} %"
         tr = r.get("training_rate_last_chunk")
         tr = "" if tr is None else f"{100 * tr:.1f} %"

@@ -5,45 +5,58 @@
 # stacks the last 4 frames (seed 002), and the replay stores single uint8 frames and rebuilds the
 # stacks by index (about 14 KB per transition: obs + next_obs frames).
 # Network: the small_cnn torso, the Nature DQN layout (conv 8x8/4, 4x4/2, 3x3/1, dense 512; inputs
-# scaled to [0, 1]) at half the conv widths (see the deviations below; nature_cnn is seed 002's).
-# Deviations from seed 002:
+# scaled to [0, 1]) at half the conv widths, with a dueling head (see the deviations below;
+# nature_cnn is seed 002's).
+# Budget: total_env_steps counts env steps of 4 cycles each (action_repeat: 4), so its 80,000 steps
+# are at most 320,000 server cycles (fewer: a step ends early at a trial end).
+# Deviations from seed 002, each because the plain set-up did not learn within a CPU budget:
+#  - action_repeat: 4, the frame skip of Atari DQN (Mnih et al. 2015): each chosen action is held
+#    for 4 cycles. Without it the greedy policy deadlocked: SHOOT / DRIBBLE without the ball and
+#    MOVE with it change nothing, the image does not change, and the value of such a no-op is
+#    gamma times the state's value, a gap of (1 - gamma) V that the CNN did not resolve over
+#    ~140-cycle episodes (0.3 % greedy after 300K cycles; 23-44 % training-time rates at
+#    epsilon 0.01 with n-step or advantage learning alone).
+#  - advantage learning (Bellemare et al. 2016, alpha 0.9): widens exactly that gap about 10x
+#    without changing the greedy action; n-step returns (3 steps = 12 cycles).
+#  - Double DQN with a dueling head and a Polyak target (tau 0.01), as dqn_1v0.yaml found for the
+#    goal reward (seed 002: DQN, hard target).
 #  - rewards scaled by 1e-3 for the learner (as in dqn_1v0.yaml); reported returns stay in env units;
-#  - replay 50,000 transitions (seed 002: 120,000) to keep the replay (~0.7 GB) and the final
-#    checkpoint small; 32 vectorised envs, one update of batch 32 per vectorised step (1 update
-#    per 32 env steps), lr 2.5e-4 with Adam (seed 002: 2e-3);
-#  - the small_cnn torso (the Nature layout at half the conv widths): on a 2-core CPU one
-#    vectorised step costs about 0.1 s with it and one update, against 0.8 s with nature_cnn and
-#    two updates, so this budget trains in about 15 minutes instead of 2 hours. On a GPU, set
-#    network.torso: nature_cnn for seed 002's network;
-#  - Double DQN with a Polyak target (tau 0.01), which dqn_1v0.yaml found to propagate the goal
-#    reward far better than hard copies (seed 002: DQN, hard target);
+#  - replay 50,000 transitions (seed 002: 120,000) to keep the replay (~0.7 GB) small; 32
+#    vectorised envs, four updates of batch 32 per vectorised step, lr 2.5e-4 with Adam
+#    (seed 002: 2e-3);
+#  - the small_cnn torso (half the conv widths): on a 2-core CPU it keeps a run to minutes. On a
+#    GPU, set network.torso: nature_cnn for seed 002's network;
 #  - no legal-action mask (action_mask: false), as in seed 002: with seed 004's mask (kickable ->
 #    SHOOT / DRIBBLE, else MOVE) a uniformly random legal policy already scores ~98 % on 1v0, so the
-#    target would say nothing. Without it a uniformly random policy scores ~64 % (the rest run out
-#    of time: SHOOT / DRIBBLE away from the ball do nothing), so >= 80 % has to be learned.
+#    target would say nothing. Without it a uniformly random policy scores ~55-64 % (the rest run
+#    out of time), so >= 80 % has to be learned.
 env:
   scenario: 1v0
-  overrides: {obs: pixels, actions: high_level, action_set: seed002, action_mask: false, reward: seed002}
+  overrides: {obs: pixels, actions: high_level, action_set: seed002, action_mask: false, reward: seed002,
+              action_repeat: 4}
 algo:
   name: dqn
   double: true
+  dueling: true
   gamma: 0.99
   lr: 2.5e-4
   batch_size: 32
   buffer_size: 50000
   learning_starts: 5000
   train_every: 1
-  gradient_steps: 1
+  gradient_steps: 4
   reward_scale: 0.001
   target_update: polyak
   tau: 0.01
   frame_stack: 4
+  n_step: 3
+  advantage_learning: 0.9
   network: {torso: small_cnn, hidden: [512]}
-  epsilon: {schedule: linear, start: 1.0, end: 0.01, steps: 100000}
+  epsilon: {schedule: linear, start: 1.0, end: 0.01, steps: 60000}
 train:
   seeds: 1
   num_envs: 32
-  total_env_steps: 300000
+  total_env_steps: 80000
   chunk_env_steps: 20000
   eval_episodes: 1000
   eval_max_steps: 1000

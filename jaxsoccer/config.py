@@ -211,8 +211,10 @@ class TrainSection:
     num_envs: int = _f(16, _at_least(1), "vectorised environments per seed")
     total_env_steps: int = _f(100_000, _at_least(1), "env steps per seed (rounded up to whole chunks)")
     chunk_env_steps: int = _f(10_000, _at_least(1), "env steps per log chunk (rounded to whole iterations)")
-    eval_episodes: int = _f(1_000, _at_least(1), "greedy episodes pooled over the seeds")
+    eval_episodes: int = _f(1_000, _at_least(1), "evaluation episodes pooled over the seeds")
     eval_max_steps: int = _f(10_000, _at_least(1), "cap on the steps of one evaluation rollout")
+    eval_epsilon: float = _f(0.0, _unit, "evaluation policy: a uniformly random legal action with this probability, "
+                             "else the greedy one; 0 = greedy (Mnih et al. 2015 evaluate Atari DQN at 0.05)")
     checkpoint_every: int = _f(10, _at_least(1), "chunks between checkpoints")
     sweep: Tuple[Tuple[str, Tuple[Any, ...]], ...] = _f((), None, "grid: dotted key -> list of values")
 

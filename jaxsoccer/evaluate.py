@@ -55,17 +55,22 @@ def policy_template(trainer: Trainer, points: int, seeds: int):
     return zeros_like_shapes(shapes)
 
 
-def evaluate_policy(trainer: Trainer, policy, episodes: int, seed: int, points: List[Dict] = None) -> Dict:
-    """Run the greedy evaluation and build the report (one per grid point under ``"sweep"``)."""
+def evaluate_policy(trainer: Trainer, policy, episodes: int, seed: int, points: List[Dict] = None,
+                    epsilon: Optional[float] = None) -> Dict:
+    """Run the evaluation (greedy, or epsilon-greedy: ``epsilon``, default ``train.eval_epsilon``)
+    and build the report (one per grid point under ``"sweep"``)."""
     cfg = trainer.cfg
     leaves = jax.tree_util.tree_leaves(policy)
     n_points, n_seeds = leaves[0].shape[:2]
     per_seed = max(1, math.ceil(episodes / n_seeds))
-    f = trainer.batched("evaluate", num_envs=per_seed, max_steps=cfg.train.eval_max_steps)
+    eps = float(cfg.train.eval_epsilon if epsilon is None else epsilon)
+    if not 0.0 <= eps <= 1.0:
+        raise ValueError(f"evaluation epsilon must be in [0, 1], got {eps}")
+    f = trainer.batched("evaluate", num_envs=per_seed, max_steps=cfg.train.eval_max_steps, epsilon=eps)
     out = jax.device_get(f(policy, seed_keys(seed, n_seeds, n_points, EVAL_KEY_OFFSET), trainer.env_params))
     points = points if points is not None else [{}] * n_points
-    reports = [_report(cfg, {k: np.asarray(v)[p] for k, v in out.items()}, points[p], trainer)
-               for p in range(n_points)]
+    reports = [dict(_report(cfg, {k: np.asarray(v)[p] for k, v in out.items()}, points[p], trainer),
+                    eval_epsilon=eps) for p in range(n_points)]
     if n_points == 1:
         return reports[0]
     return {"sweep": reports}
@@ -139,6 +144,8 @@ def summary_line(report: Dict) -> str:
             f"over {r['episodes']} episodes"
         if "defense_success_rate" in r:
             s += f"; defense_success_rate {r['defense_success_rate']:.4f}"
+        if r.get("eval_epsilon"):
+            s += f" (epsilon-greedy, epsilon {r['eval_epsilon']:g})"
         if "hparams" in r:
             s = f"{r['hparams']}: " + s
         parts.append(s)
@@ -148,7 +155,9 @@ def summary_line(report: Dict) -> str:
 def main(argv: Optional[List[str]] = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m jaxsoccer.evaluate", description=__doc__.split("\n")[0])
     ap.add_argument("--run", required=True, help="a folder written by python -m jaxsoccer.train")
-    ap.add_argument("--episodes", type=int, default=None, help="greedy episodes (default: the run's eval_episodes)")
+    ap.add_argument("--episodes", type=int, default=None, help="episodes (default: the run's eval_episodes)")
+    ap.add_argument("--epsilon", type=float, default=None,
+                    help="epsilon-greedy evaluation, in [0, 1] (default: the run's train.eval_epsilon; 0 = greedy)")
     ap.add_argument("--seed", type=int, default=None, help="evaluation seed (default: the run's train.seed)")
     ap.add_argument("--output", default=None, help="report path (default: RUN/eval.json)")
     args = ap.parse_args(argv)
@@ -159,7 +168,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         cfg = trainer.cfg
         episodes = args.episodes or cfg.train.eval_episodes
         seed = cfg.train.seed if args.seed is None else args.seed
-        report = evaluate_policy(trainer, policy, episodes, seed, meta["grid_points"])
+        report = evaluate_policy(trainer, policy, episodes, seed, meta["grid_points"], args.epsilon)
         report_path = args.output or os.path.join(args.run, "eval.json")
         write_report(report_path, report)
     except ValueError as e:

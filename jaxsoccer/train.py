@@ -43,7 +43,8 @@ from jaxsoccer.evaluate import evaluate_policy, seed_keys, summary_line, write_r
 RUN_FILES = ("config.yaml", "metrics.csv", "checkpoints", "policy.msgpack", "policy.json", "eval.json",
              "learning_curve.png", "run.json", "tensorboard")
 # keys that may differ between a checkpointed run and its resumption
-RESUMABLE_CHANGES = ("train.total_env_steps", "train.eval_episodes", "train.eval_max_steps", "train.checkpoint_every")
+RESUMABLE_CHANGES = ("train.total_env_steps", "train.eval_episodes", "train.eval_max_steps", "train.eval_epsilon",
+                     "train.checkpoint_every")
 
 
 class RunDirError(ValueError):

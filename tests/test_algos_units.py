@@ -43,6 +43,24 @@ def test_masked_argmax_max_and_random_never_pick_illegal():
     assert set(np.unique(draws)) == {0, 2}
 
 
+def test_epsilon_greedy_evaluation_policy():
+    """eps 0 is the greedy action; eps 1 a uniformly random legal one; in between a mix."""
+    from jaxsoccer import config as C
+    from jaxsoccer.algos.dqn import DQN
+
+    algo = C.from_dict({"algo": {"network": {"hidden": [8]}}}).algo
+    dqn = DQN(algo, 4, (3,), clip=False)
+    params = dqn.net.init(jax.random.PRNGKey(0), jnp.zeros((1, 1, 3)))
+    obs = jax.random.normal(jax.random.PRNGKey(1), (2000, 1, 3))
+    mask = jnp.broadcast_to(jnp.array([True, True, False, True]), (2000, 4))
+    greedy = np.asarray(dqn.greedy(params, obs, mask))
+    for eps in (0.0, 0.3, 1.0):
+        a = np.asarray(dqn.epsilon_greedy(params, obs, mask, jax.random.PRNGKey(2), eps))
+        assert not np.any(a == 2)
+        changed = np.mean(a != greedy)
+        assert abs(changed - eps * 2 / 3) < 0.05, (eps, changed)  # a random draw matches greedy 1/3 of the time
+
+
 def test_huber_and_wilson():
     np.testing.assert_allclose(common.huber(jnp.array([0.5, -2.0]), 1.0), [0.125, 1.5])
     lo, hi = common.wilson_interval(50, 100)

@@ -93,6 +93,16 @@ def test_evaluate_cli_reevaluates_saved_policy(smoke_run, cli_env, tmp_path):
     assert ev == json.load(open(report))
     assert ev["episodes"] >= 200 and ev["goal_rate"] > 0.9
     assert {"goal_rate", "goal_rate_ci95", "episodes", "status_counts"} <= set(ev)
+    assert ev["eval_epsilon"] == 0.0
+    # epsilon-greedy evaluation: with epsilon 1 every action is a uniformly random legal one
+    p = _run(["jaxsoccer.evaluate", "--run", out, "--episodes", "200", "--epsilon", "1", "--output",
+              str(tmp_path / "rand.json")], cli_env)
+    assert p.returncode == 0, p.stderr
+    rand = json.loads(p.stdout)
+    assert rand["eval_epsilon"] == 1.0 and "epsilon-greedy, epsilon 1" in p.stderr
+    assert rand["goal_rate"] < ev["goal_rate"] - 0.1
+    p = _run(["jaxsoccer.evaluate", "--run", out, "--epsilon", "1.5"], cli_env)
+    assert p.returncode == 2 and "epsilon must be in [0, 1], got 1.5" in p.stderr
 
 
 def test_resume_force_and_defense_report_in_process(tmp_path):

@@ -128,11 +128,13 @@ def _window(n: int, gamma, field_at, valid_at):
     return total, last, disc
 
 
-def _batch(obs_at, field, next_obs, t, age, k: int, n: int, gamma, valid_at) -> Batch:
+def _batch(obs_at, field, age, k: int, n: int, gamma, valid_at) -> Batch:
     """A :class:`Batch` from per-store accessors: ``obs_at(back, fwd)`` the raw observation
-    ``back`` rows before / ``fwd`` rows after each sample, ``field(name, fwd)`` any other field,
-    ``valid_at(j)`` whether the row ``j`` after is stored (``fwd`` is an int or a per-sample
-    array; ``field`` gives None for a field the store does not hold). ``n == 1`` is the one-step batch (``discount`` None)."""
+    ``back`` rows before / ``fwd`` rows after each sample, ``field(name, fwd)`` any field ``fwd``
+    rows after (None for a field the store does not hold), ``valid_at(j)`` whether the row ``j``
+    after is stored; ``fwd`` is an int or a per-sample array. ``n == 1``: the one-step batch
+    (``discount`` None)."""
+    next_obs, t = (lambda fwd: field("next_obs", fwd)), (lambda fwd: field("t", fwd))
     obs, nxt = _stacks(lambda back: obs_at(back, 0), next_obs(0), t(0), age, k)
     mask = field("mask", 0)
     if n == 1:
@@ -164,9 +166,7 @@ def gather(buf: ReplayBuffer, rows, cols, k: int = 1, age=None, n_step: int = 1,
         return (rows + fwd) % r
 
     return _batch(obs_at=lambda back, fwd: d.obs[(rows + fwd - back) % r, cols],
-                  field=lambda name, fwd: _at(getattr(d, name), lambda x: x[row(fwd), cols]),
-                  next_obs=lambda fwd: d.next_obs[row(fwd), cols], t=lambda fwd: d.t[row(fwd), cols],
-                  age=age, k=k, n=n_step, gamma=gamma, valid_at=lambda j: age + j < buf.size)
+                  field=lambda name, fwd: _at(getattr(d, name), lambda x: x[row(fwd), cols]), age=age, k=k, n=n_step, gamma=gamma, valid_at=lambda j: age + j < buf.size)
 
 
 def sample_indices(buf: ReplayBuffer, key, batch: int, k: int = 1):
@@ -259,9 +259,7 @@ def success_sample(sb: SuccessBuffer, key, batch: int, k: int = 1, n_step: int =
         return (pos + fwd) % c
 
     return _batch(obs_at=lambda back, fwd: d.obs[env, (pos + fwd - back) % c, agent],
-                  field=lambda name, fwd: _at(getattr(d, name), lambda x: x[env, at(fwd), agent]),
-                  next_obs=lambda fwd: d.next_obs[env, at(fwd), agent], t=lambda fwd: d.t[env, at(fwd), agent],
-                  age=off, k=k, n=n_step, gamma=gamma, valid_at=lambda j: off + j < sb.size[env])
+                  field=lambda name, fwd: _at(getattr(d, name), lambda x: x[env, at(fwd), agent]), age=off, k=k, n=n_step, gamma=gamma, valid_at=lambda j: off + j < sb.size[env])
 
 
 def mix(key, main: Batch, success: Batch, prob, success_available) -> Batch:

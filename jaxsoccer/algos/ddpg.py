@@ -150,6 +150,14 @@ class DDPG:
         out = jnp.clip(self.actor.apply(params, obs_stack), -1.0, 1.0)
         return self.to_env(out, self._mask(mask))
 
+    def epsilon_greedy(self, params, obs_stack, mask, key, epsilon):
+        """With probability ``epsilon`` a uniformly random actor output in [-1, 1], else the actor's."""
+        ke, ku = jax.random.split(key)
+        out = jnp.clip(self.actor.apply(params, obs_stack), -1.0, 1.0)
+        explore = jax.random.uniform(ke, out.shape[:-1] + (1,)) < epsilon
+        out = jnp.where(explore, jax.random.uniform(ku, out.shape, jnp.float32, -1.0, 1.0), out)
+        return self.to_env(out, self._mask(mask))
+
     def act(self, ls: DDPGState, hp, obs_stack, mask, key, env_steps, noise):
         """Noisy action: ``(env_action, stored_output, new_noise_state, epsilon)``."""
         kn, ke, ku = jax.random.split(key, 3)

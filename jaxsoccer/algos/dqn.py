@@ -95,6 +95,12 @@ class DQN:
         """Greedy legal action ``(E, A)`` for stacks ``(E, A, k, *obs)``."""
         return common.masked_argmax(self.net.apply(params, obs_stack), mask)
 
+    def epsilon_greedy(self, params, obs_stack, mask, key, epsilon):
+        """A uniformly random legal action with probability ``epsilon``, else the greedy one."""
+        greedy = self.greedy(params, obs_stack, mask)
+        u = jax.random.uniform(key, greedy.shape + (self.num_actions + 1,))
+        return jnp.where(u[..., -1] < epsilon, common.masked_argmax(u[..., :-1], mask), greedy).astype(jnp.int32)
+
     def act(self, ls: DQNState, hp, obs_stack, mask, key, env_steps, noise):
         """Epsilon-greedy over legal actions: ``(env_action, stored_action, noise, epsilon)``."""
         eps = common.epsilon_schedule(self.algo.epsilon.schedule, hp.eps_start, hp.eps_end, hp.eps_steps, env_steps)

@@ -373,9 +373,10 @@ class Trainer:
         return self.learner.policy_params(runner.learner)
 
     # -- greedy evaluation ----------------------------------------------------------------------------
-    def evaluate(self, policy_params, key, env_params=None, num_envs: int = 100, max_steps: int = 10_000):
-        """Greedy rollout of ``num_envs`` envs, each counted for its *first* episode only (so short
-        episodes are not over-represented). Returns per-env arrays: ``finished`` (bool), ``status``,
+    def evaluate(self, policy_params, key, env_params=None, num_envs: int = 100, max_steps: int = 10_000,
+                 epsilon: float = 0.0):
+        """Greedy (or, with static ``epsilon`` > 0, epsilon-greedy) rollout of ``num_envs`` envs, each
+        counted for its *first* episode only (so short episodes are not over-represented). Returns per-env arrays: ``finished`` (bool), ``status``,
         ``return`` (mean over agents), ``length``, ``goals``/``passes``/``assists`` ``(num_envs, A)``."""
         env_params = self.env_params if env_params is None else env_params
         N, A = num_envs, self.num_agents
@@ -393,7 +394,11 @@ class Trainer:
 
         def body(c):
             key, sub = jax.random.split(c["key"])
-            action = self.learner.greedy(policy_params, c["stack"], c["mask"])
+            if epsilon > 0:
+                sub, k_eps = jax.random.split(sub)
+                action = self.learner.epsilon_greedy(policy_params, c["stack"], c["mask"], k_eps, epsilon)
+            else:
+                action = self.learner.greedy(policy_params, c["stack"], c["mask"])
             obs, st, r, term, trunc, info = self._vstep(jax.random.split(sub, N), c["env_state"], action, env_params)
             obs = obs.astype(self.obs_dtype)
             done = term | trunc
