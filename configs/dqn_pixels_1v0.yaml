@@ -9,13 +9,17 @@
 # nature_cnn is seed 002's).
 # Budget: total_env_steps counts env steps of 4 cycles each (action_repeat: 4), so its 80,000 steps
 # are at most 320,000 server cycles (fewer: a step ends early at a trial end).
-# Deviations from seed 002, each because the plain set-up did not learn within a CPU budget:
+# Result (benchmarks/results/learning.json): 17.6 % greedy goals after 80,000 steps, 8.4 min on 2 CPU
+# cores, target missed; 54.7 % / 73.0 % evaluated epsilon-greedy at 0.01 / 0.05. The greedy policy
+# deadlocks: it holds the ball with MOVE (the image does not change) because "kickable" and "just
+# out of reach" differ by less than a pixel (README, "Pixel observations").
+# Deviations from seed 002, each because the plain set-up learned less within a CPU budget:
 #  - action_repeat: 4, the frame skip of Atari DQN (Mnih et al. 2015): each chosen action is held
-#    for 4 cycles. Without it the greedy policy deadlocked: SHOOT / DRIBBLE without the ball and
-#    MOVE with it change nothing, the image does not change, and the value of such a no-op is
-#    gamma times the state's value, a gap of (1 - gamma) V that the CNN did not resolve over
-#    ~140-cycle episodes (0.3 % greedy after 300K cycles; 23-44 % training-time rates at
-#    epsilon 0.01 with n-step or advantage learning alone).
+#    for 4 cycles, a 4x shorter horizon in decisions. A no-op action (SHOOT / DRIBBLE without the
+#    ball, MOVE with it) leaves the image unchanged, so its value is gamma times the state's: a
+#    gap of (1 - gamma) V, which one-cycle steps over ~140-cycle episodes shrink further
+#    (0.3 % greedy after 300K one-cycle steps; 23-44 % training-time rates at epsilon 0.01 with
+#    n-step or advantage learning alone; 77 % with the repeat).
 #  - advantage learning (Bellemare et al. 2016, alpha 0.9): widens exactly that gap about 10x
 #    without changing the greedy action; n-step returns (3 steps = 12 cycles).
 #  - Double DQN with a dueling head and a Polyak target (tau 0.01), as dqn_1v0.yaml found for the
