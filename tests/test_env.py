@@ -128,14 +128,15 @@ def test_action_repeat_holds_the_action_and_stops_at_the_trial_end():
     """action_repeat = 3: one step is three cycles of the same action with the step key split in
     three; rewards (and reward terms) sum over the cycles; a trial that ends on the second cycle
     ends the step there (its state, status and final observation)."""
+    env3, _ = jaxsoccer.make("1v0", action_repeat=3, reward="seed002")
+    env1, _ = jaxsoccer.make("1v0", reward="seed002")
+    repeat, cycle = jax.jit(env3.step_env), jax.jit(env1.step_env)  # the time limit is a traced parameter
     for frames, cycles in ((50, 3), (1, 2)):  # frames_per_trial = F ends the trial on cycle F + 1
-        env3, params = jaxsoccer.make("1v0", action_repeat=3, frames_per_trial=frames, untouched_time=-1,
-                                      reward="seed002")
-        env1, _ = jaxsoccer.make("1v0", frames_per_trial=frames, untouched_time=-1, reward="seed002")
+        params = env1.default_params(frames_per_trial=frames, untouched_time=-1)
         _, s = env1.reset(jax.random.PRNGKey(3), params)
         move = jnp.asarray([env1.action_spec.table.index((8, 0))], jnp.int32)  # MOVE
-        o3, s3, r3, t3, tr3, i3 = jax.jit(env3.step_env)(jax.random.PRNGKey(4), s, move, params)
-        st, total, terms, cycle = s, 0.0, None, jax.jit(env1.step_env)
+        o3, s3, r3, t3, tr3, i3 = repeat(jax.random.PRNGKey(4), s, move, params)
+        st, total, terms = s, 0.0, None
         for k in jax.random.split(jax.random.PRNGKey(4), 3)[:cycles]:
             o1, st, r1, t1, tr1, i1 = cycle(k, st, move, params)
             total = total + r1

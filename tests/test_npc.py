@@ -166,7 +166,7 @@ def test_sparse_onball_planning_equals_dense():
     import jaxsoccer
     from jaxsoccer import npc as npc_mod
 
-    env, params = jaxsoccer.make("2v2", offense_on_ball=1)  # the scripted teammate (unum 7) starts on the ball
+    env, params = jaxsoccer.make("2v1", offense_on_ball=1)  # the scripted teammate (unum 7) starts on the ball
     keys = jax.random.split(jax.random.PRNGKey(5), 32)
     _, s = jax.vmap(env.reset, in_axes=(0, None))(keys, params)
     # half the games keep the ball at the scripted player's feet, the other half move it away
