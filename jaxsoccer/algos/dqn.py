@@ -98,19 +98,15 @@ class DQN:
     def epsilon_greedy(self, params, obs_stack, mask, key, epsilon):
         """A uniformly random legal action with probability ``epsilon``, else the greedy one."""
         greedy = self.greedy(params, obs_stack, mask)
+        # one draw per step: n uniforms pick a uniformly random legal action (argmax of iid
+        # uniforms over the legal set), one more decides whether to explore
         u = jax.random.uniform(key, greedy.shape + (self.num_actions + 1,))
         return jnp.where(u[..., -1] < epsilon, common.masked_argmax(u[..., :-1], mask), greedy).astype(jnp.int32)
 
     def act(self, ls: DQNState, hp, obs_stack, mask, key, env_steps, noise):
         """Epsilon-greedy over legal actions: ``(env_action, stored_action, noise, epsilon)``."""
         eps = common.epsilon_schedule(self.algo.epsilon.schedule, hp.eps_start, hp.eps_end, hp.eps_steps, env_steps)
-        greedy = self.greedy(ls.params, obs_stack, mask)
-        # one draw per step: n uniforms pick a uniformly random legal action (argmax of iid
-        # uniforms over the legal set), one more decides whether to explore
-        u = jax.random.uniform(key, greedy.shape + (self.num_actions + 1,))
-        rand = common.masked_argmax(u[..., :-1], mask)
-        explore = u[..., -1] < eps
-        a = jnp.where(explore, rand, greedy).astype(jnp.int32)
+        a = self.epsilon_greedy(ls.params, obs_stack, mask, key, eps)
         return a, a, noise, eps
 
     # -- learning -------------------------------------------------------------------------------
