@@ -9,21 +9,21 @@
 # nature_cnn is seed 002's).
 # Budget: total_env_steps counts env steps of 4 cycles each (action_repeat: 4), so its 80,000 steps
 # are at most 320,000 server cycles (fewer: a step ends early at a trial end).
-# Result (benchmarks/results/learning.json): 17.6 % greedy goals after 80,000 steps, 8.4 min on 2 CPU
-# cores, target missed; 54.7 % / 73.0 % evaluated epsilon-greedy at 0.01 / 0.05. The greedy policy
-# deadlocks: it holds the ball with MOVE (the image does not change) because "kickable" and "just
-# out of reach" differ by less than a pixel (README, "Pixel observations").
+# Result (benchmarks/results/learning.json): 34.4 % greedy goals after 80,000 steps, 7.5 min on 2 CPU
+# cores, target missed; 65.4 % evaluated epsilon-greedy at 0.05; train.seed 1: 27.9 % greedy. The greedy
+# policy deadlocks on no-op actions (README, "Pixel observations"): it reaches the ball with MOVE
+# and keeps choosing MOVE, which has nothing left to do, or it starts with SHOOT / DRIBBLE, which
+# do nothing without the ball. The image then stops changing, and no-op actions are worth only
+# gamma^n times the state's value, a gap below the network's error.
 # Deviations from seed 002, each because the plain set-up learned less within a CPU budget:
 #  - action_repeat: 4, the frame skip of Atari DQN (Mnih et al. 2015): each chosen action is held
-#    for 4 cycles, a 4x shorter horizon in decisions. A no-op action (SHOOT / DRIBBLE without the
-#    ball, MOVE with it) leaves the image unchanged, so its value is gamma times the state's: a
-#    gap of (1 - gamma) V, which one-cycle steps over ~140-cycle episodes shrink further
-#    (0.3 % greedy after 300K one-cycle steps; 23-44 % training-time rates at epsilon 0.01 with
-#    n-step or advantage learning alone; 77 % with the repeat).
-#  - advantage learning (Bellemare et al. 2016, alpha 0.9): widens exactly that gap about 10x
-#    without changing the greedy action; n-step returns (3 steps = 12 cycles).
+#    for 4 cycles, a 4x shorter horizon in decisions (0.3 % greedy after 300K one-cycle steps);
+#  - gamma 0.95 per 4-cycle step and n-step returns (3 steps = 12 cycles): a no-op's gap to the
+#    right action is (1 - gamma^n) V, so a lower gamma widens it (gamma 0.99: 17.6 % greedy);
+#  - epsilon falls to 0.05, not 0.01: at 0.01 the deadlocks fill the replay and the training-time
+#    rate falls after epsilon reaches its floor (83-87 % at 60K steps, 62-70 % at 80K);
 #  - Double DQN with a dueling head and a Polyak target (tau 0.01), as dqn_1v0.yaml found for the
-#    goal reward (seed 002: DQN, hard target).
+#    goal reward (seed 002: DQN, hard target);
 #  - rewards scaled by 1e-3 for the learner (as in dqn_1v0.yaml); reported returns stay in env units;
 #  - replay 50,000 transitions (seed 002: 120,000) to keep the replay (~0.7 GB) small; 32
 #    vectorised envs, four updates of batch 32 per vectorised step, lr 2.5e-4 with Adam
@@ -42,7 +42,7 @@ algo:
   name: dqn
   double: true
   dueling: true
-  gamma: 0.99
+  gamma: 0.95
   lr: 2.5e-4
   batch_size: 32
   buffer_size: 50000
@@ -54,9 +54,8 @@ algo:
   tau: 0.01
   frame_stack: 4
   n_step: 3
-  advantage_learning: 0.9
   network: {torso: small_cnn, hidden: [512]}
-  epsilon: {schedule: linear, start: 1.0, end: 0.01, steps: 60000}
+  epsilon: {schedule: linear, start: 1.0, end: 0.05, steps: 60000}
 train:
   seeds: 1
   num_envs: 32
