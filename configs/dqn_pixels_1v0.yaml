@@ -10,8 +10,8 @@
 # Budget: total_env_steps counts env steps of 4 cycles each (action_repeat: 4), so its 80,000 steps
 # are at most 320,000 server cycles (fewer: a step ends early at a trial end).
 # Result (benchmarks/results/learning.json): 34.4 % greedy goals after 80,000 steps, 7.5 min on 2 CPU
-# cores, target missed; 65.4 % evaluated epsilon-greedy at 0.05; train.seed 1: 27.9 % greedy. The greedy
-# policy deadlocks on no-op actions (README, "Pixel observations"): it reaches the ball with MOVE
+# cores, target missed; 65.4 % evaluated epsilon-greedy at 0.05; train.seed 1: 27.9 % greedy.
+# The greedy policy deadlocks on no-op actions (README, "Pixel observations"): it reaches the ball with MOVE
 # and keeps choosing MOVE, which has nothing left to do, or it starts with SHOOT / DRIBBLE, which
 # do nothing without the ball. The image then stops changing, and no-op actions are worth only
 # gamma^n times the state's value, a gap below the network's error.
@@ -19,9 +19,11 @@
 #  - action_repeat: 4, the frame skip of Atari DQN (Mnih et al. 2015): each chosen action is held
 #    for 4 cycles, a 4x shorter horizon in decisions (0.3 % greedy after 300K one-cycle steps);
 #  - gamma 0.95 per 4-cycle step and n-step returns (3 steps = 12 cycles): a no-op's gap to the
-#    right action is (1 - gamma^n) V, so a lower gamma widens it (gamma 0.99: 17.6 % greedy);
-#  - epsilon falls to 0.05, not 0.01: at 0.01 the deadlocks fill the replay and the training-time
-#    rate falls after epsilon reaches its floor (83-87 % at 60K steps, 62-70 % at 80K);
+#    right action is (1 - gamma^n) V, so a lower gamma widens it (gamma 0.99 with advantage
+#    learning 0.9 and epsilon to 0.01: 17.6 % greedy; README lists the variants);
+#  - epsilon falls to 0.05, not 0.01: at 0.01 the training-time rate falls after epsilon reaches
+#    its floor (83-87 % at 60K steps, 62-70 % at 80K), probably because the deadlocks then fill
+#    the replay;
 #  - Double DQN with a dueling head and a Polyak target (tau 0.01), as dqn_1v0.yaml found for the
 #    goal reward (seed 002: DQN, hard target);
 #  - rewards scaled by 1e-3 for the learner (as in dqn_1v0.yaml); reported returns stay in env units;
