@@ -7,10 +7,10 @@
 # Network: the small_cnn torso, the Nature DQN layout (conv 8x8/4, 4x4/2, 3x3/1, dense 512; inputs
 # scaled to [0, 1]) at half the conv widths, with a dueling head (see the deviations below;
 # nature_cnn is seed 002's).
-# Budget: total_env_steps counts env steps of 4 cycles each (action_repeat: 4), so its 80,000 steps
-# are at most 320,000 server cycles (fewer: a step ends early at a trial end).
-# Result (benchmarks/results/learning.json): 34.4 % greedy goals after 80,000 steps, 7.5 min on 2 CPU
-# cores, target missed; 65.4 % evaluated epsilon-greedy at 0.05; train.seed 1: 27.9 % greedy.
+# Budget: total_env_steps counts env steps of 4 cycles each (action_repeat: 4), so its 160,000 steps
+# are at most 640,000 server cycles (fewer: a step ends early at a trial end).
+# Result (benchmarks/results/learning.json): 43.4 % greedy goals after 160,000 steps, 12.9 min on 2 CPU
+# cores, target missed (after 80,000 steps: 34.4 %, and 27.9 % with train.seed 1).
 # The greedy policy deadlocks on no-op actions (README, "Pixel observations"): it reaches the ball with MOVE
 # and keeps choosing MOVE, which has nothing left to do, or it starts with SHOOT / DRIBBLE, which
 # do nothing without the ball. The image then stops changing, and no-op actions are worth only
@@ -61,7 +61,7 @@ algo:
 train:
   seeds: 1
   num_envs: 32
-  total_env_steps: 80000
+  total_env_steps: 160000
   chunk_env_steps: 20000
   eval_episodes: 1000
   eval_max_steps: 1000
