@@ -164,6 +164,9 @@ class AlgoConfig:
                                    "DQN: Bellemare et al.'s (2016) advantage learning, alpha: the target loses "
                                    "alpha * (max_b Q_target(s, b) - Q_target(s, a)), which widens the action gaps "
                                    "(argmax unchanged); 0 = off (plain Q-learning targets)")
+    policy_average: float = _f(0.0, _unit, "DQN: the saved and evaluated policy uses an exponential moving "
+                               "average of the online parameters, updated with this rate per gradient update "
+                               "(acting during training keeps the online ones); 0 = the online parameters")
     n_step: int = _f(1, _at_least(1), "n-step returns: rewards summed over up to n steps of a stream (stopping at "
                      "an episode end) before bootstrapping with gamma^n; 1 = one-step TD")
     bootstrap_on_truncation: bool = _f(False, None, "bootstrap through OUT_OF_TIME (papers: false)")
@@ -362,6 +365,9 @@ def _cross_checks(cfg: Config):
         raise ConfigError(f"algo.n_step: got {a.n_step!r}, allowed: <= algo.buffer_size ({a.buffer_size})")
     if a.advantage_learning > 0 and a.name != "dqn":
         raise ConfigError(f"algo.advantage_learning: got {a.advantage_learning!r}, allowed: 0 when algo.name is "
+                          f"{a.name!r} (it is a DQN option)")
+    if a.policy_average > 0 and a.name != "dqn":
+        raise ConfigError(f"algo.policy_average: got {a.policy_average!r}, allowed: 0 when algo.name is "
                           f"{a.name!r} (it is a DQN option)")
     if a.name == "dqn" and a.form != "auto":
         raise ConfigError(f"algo.form: got {a.form!r}, allowed: 'auto' when algo.name is 'dqn'")

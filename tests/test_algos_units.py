@@ -394,3 +394,41 @@ def test_learning_rate_decays_linearly_to_lr_end_over_the_run():
     assert float(const.learner.learning_rate(HP, jnp.int32(n))) == pytest.approx(1e-3)  # null: constant
     with pytest.raises(C.ConfigError, match="lr_end"):
         C.load_config("configs/smoke.yaml", sets=["algo.lr_end=-1"])
+
+
+def test_policy_average_is_a_moving_average_of_the_online_parameters():
+    """algo.policy_average: each update moves the saved policy's parameters towards the new
+    online ones by the rate; 0 = the online parameters."""
+    from jaxsoccer import config as C
+    from jaxsoccer.algos import hparams as H
+    from jaxsoccer.algos.buffer import Batch
+    from jaxsoccer.algos.dqn import DQN
+
+    rate = 0.25
+    cfg = C.from_dict({"algo": {"network": {"hidden": [8]}, "policy_average": rate, "lr": 1e-2}})
+    hp = H.from_config(cfg)
+    dqn = DQN(cfg.algo, 3, (2,), clip=False)
+    ls = dqn.init(jax.random.PRNGKey(0), hp)
+    assert dqn.policy_params(ls) is ls.avg_params
+    k = jax.random.split(jax.random.PRNGKey(1), 3)
+    batch = Batch(obs=jax.random.normal(k[0], (16, 1, 2)), action=jnp.arange(16) % 3,
+                  reward=jax.random.normal(k[1], (16,)), next_obs=jax.random.normal(k[2], (16, 1, 2)),
+                  terminated=jnp.zeros(16, bool), truncated=jnp.zeros(16, bool), next_mask=jnp.ones((16, 3), bool))
+    expect = ls.params
+    for _ in range(3):
+        new, _ = dqn.update(ls, hp, batch)
+        expect = jax.tree_util.tree_map(lambda a, p: (1 - rate) * a + rate * p, expect, new.params)
+        ls = new
+    jax.tree_util.tree_map(lambda a, b: np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-7),
+                           dqn.policy_params(ls), expect)
+    diff = jax.tree_util.tree_map(lambda a, b: float(jnp.max(jnp.abs(a - b))), ls.params, ls.avg_params)
+    assert max(jax.tree_util.tree_leaves(diff)) > 1e-4  # the average lags the online parameters
+    plain = DQN(C.from_dict({"algo": {"network": {"hidden": [8]}}}).algo, 3, (2,), clip=False)
+    pls = plain.init(jax.random.PRNGKey(0), hp)
+    assert pls.avg_params is None and plain.policy_params(pls) is pls.params
+    # the training loop saves and evaluates the average
+    from jaxsoccer.algos.loop import Trainer
+
+    tr = Trainer(C.load_config("configs/smoke.yaml", sets=["algo.policy_average=0.01"]))
+    runner = tr.init(jax.random.PRNGKey(0), tr.default_hparams())
+    assert tr.policy_params(runner) is runner.learner.avg_params

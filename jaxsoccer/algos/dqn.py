@@ -11,12 +11,16 @@
   (2016) advantage learning (``algo.advantage_learning`` = alpha): the target loses
   ``alpha * (max_b Q_target(s, b) - Q_target(s, a))`` over the legal ``b``, which keeps the greedy
   action and widens the gaps to the others by about ``1 / (1 - alpha)``.
+* ``algo.policy_average`` (rate per update): the policy that is saved and evaluated is an
+  exponential moving average of the online parameters (Polyak averaging of iterates), while
+  acting during training keeps the online ones. A greedy snapshot of the online network can sit
+  on no-op actions whose Q gap is below its update-to-update jitter; the average smooths that out.
 * ``bootstrap_on_truncation`` (traced 0/1): whether OUT_OF_TIME bootstraps; the papers treat every
   trial end as terminal (0).
 """
 from __future__ import annotations
 
-from typing import Tuple
+from typing import Optional, Tuple
 
 import jax
 import jax.numpy as jnp
@@ -33,6 +37,7 @@ class DQNState:
     target_params: dict
     opt_state: optax.OptState
     updates: jax.Array  # () int32 gradient updates applied
+    avg_params: Optional[dict] = None  # moving average of params (algo.policy_average > 0), else None
 
 
 def make_optimizer(hp, lr, clip: bool) -> optax.GradientTransformation:
@@ -82,10 +87,13 @@ class DQN:
         dummy = jnp.zeros((1, self.k) + self.obs_shape, jnp.float32)
         params = self.net.init(key, dummy)
         opt = make_optimizer(hp, hp.lr, self.clip)
-        return DQNState(params=params, target_params=params, opt_state=opt.init(params), updates=jnp.int32(0))
+        return DQNState(params=params, target_params=params, opt_state=opt.init(params), updates=jnp.int32(0),
+                        avg_params=params if self.algo.policy_average > 0 else None)
 
     def policy_params(self, ls: DQNState):
-        return ls.params
+        """The parameters of the saved / evaluated policy: the moving average when
+        ``algo.policy_average`` > 0, else the online ones."""
+        return ls.params if ls.avg_params is None else ls.avg_params
 
     def q_values(self, params, obs_stack):
         return self.net.apply(params, obs_stack)
@@ -148,5 +156,6 @@ class DQN:
             target = common.polyak(ls.target_params, params, hp.tau)
         else:
             target = common.tree_where(n % jnp.maximum(hp.target_update_every, 1) == 0, params, ls.target_params)
-        new = DQNState(params=params, target_params=target, opt_state=opt_state, updates=n)
+        avg = None if ls.avg_params is None else common.polyak(ls.avg_params, params, self.algo.policy_average)
+        new = DQNState(params=params, target_params=target, opt_state=opt_state, updates=n, avg_params=avg)
         return new, {"loss": loss, "q_mean": jnp.mean(q_sa)}
