@@ -9,12 +9,19 @@
 # nature_cnn is seed 002's).
 # Budget: total_env_steps counts env steps of 4 cycles each (action_repeat: 4), so its 160,000 steps
 # are at most 640,000 server cycles (fewer: a step ends early at a trial end).
-# Result (benchmarks/results/learning.json): 43.4 % greedy goals after 160,000 steps, 12.9 min on 2 CPU
-# cores, target missed (after 80,000 steps: 34.4 %, and 27.9 % with train.seed 1).
-# The greedy policy deadlocks on no-op actions (README, "Pixel observations"): it reaches the ball with MOVE
-# and keeps choosing MOVE, which has nothing left to do, or it starts with SHOOT / DRIBBLE, which
-# do nothing without the ball. The image then stops changing, and no-op actions are worth only
-# gamma^n times the state's value, a gap below the network's error.
+# Result (benchmarks/results/learning.json): 56.7 % greedy goals (2 seeds x 500 episodes: 57.6 %,
+# 55.8 %) after 160,000 steps per seed, 27 min on 2 CPU cores (one seed per core); target missed.
+# The greedy policy deadlocks on no-op actions (README, "Pixel observations"): it reaches the ball
+# with MOVE and keeps choosing MOVE, which has nothing left to do, or it starts with SHOOT /
+# DRIBBLE, which do nothing without the ball. The image then stops changing, and no-op actions are
+# worth only gamma^n times the state's value, a gap below the jitter of the online network's Q
+# from one update to the next. That jitter is why the training-time rate (70-80 % at epsilon 0.05)
+# is far above any frozen snapshot's (an 80K-step policy that scored 70 % while it trained scored
+# 18-22 % frozen, at the same epsilon 0.05). policy_average saves a moving average of the online
+# parameters (rate 0.001 per update), which smooths the jitter: greedy 60.4 % / 58.0 % per seed
+# (1000 episodes each) against 40.9 % / 50.3 % for the last online snapshot of the same runs
+# (rate 0.0003: 60.2 / 58.4 %; 0.003: 58.0 / 55.5 %; 0.0001 averages in the early, untrained
+# parameters: 0.6 / 1.7 %).
 # Deviations from seed 002, each because the plain set-up learned less within a CPU budget:
 #  - action_repeat: 4, the frame skip of Atari DQN (Mnih et al. 2015): each chosen action is held
 #    for 4 cycles, a 4x shorter horizon in decisions (0.3 % greedy after 300K one-cycle steps);
@@ -56,10 +63,11 @@ algo:
   tau: 0.01
   frame_stack: 4
   n_step: 3
+  policy_average: 0.001
   network: {torso: small_cnn, hidden: [512]}
   epsilon: {schedule: linear, start: 1.0, end: 0.05, steps: 60000}
 train:
-  seeds: 1
+  seeds: 2
   num_envs: 32
   total_env_steps: 160000
   chunk_env_steps: 20000
