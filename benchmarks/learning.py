@@ -37,7 +37,7 @@ CONFIGS = {
     "defense_dqn": ("DQN defender, defense_1v2", "seed 001 DQN 110k: 51-76 %", ("1v2", "defense"), None),
     "defense_dueling_ddqn": ("Dueling DDQN defender, defense_1v2", "seed 001 DDQN 110k: 63-84 %", ("1v2", "defense"), None),
     "defense_ddpg": ("DDPG (argmax) defender, defense_1v2", "seed 001 DDPG 110k: 70-95 %", ("1v2", "defense"), ("defense_success_rate", "baseline")),
-    "dqn_pixels_1v0": ("Dueling Double DQN (gamma 0.95), small CNN on 84x84 pixels (4 frames), 1v0, 4 cycles per step", "seed 002: 98.45 %", ("1v0", "goal"), ("goal_rate", 0.80)),
+    "dqn_pixels_1v0": ("Dueling Double DQN (gamma 0.95, averaged parameters), small CNN on 84x84 pixels (4 frames), 1v0, 4 cycles per step", "seed 002: 98.45 %", ("1v0", "goal"), ("goal_rate", 0.80)),
     "pddpg_1v0": ("P-DDPG (low-level DASH/TURN/TACKLE/KICK), 1v0", "Hausknecht & Stone: scores reliably", ("1v0", "goal"), None),
 }
 
