@@ -167,6 +167,8 @@ class AlgoConfig:
     policy_average: float = _f(0.0, _unit, "DQN: the saved and evaluated policy uses an exponential moving "
                                "average of the online parameters, updated with this rate per gradient update "
                                "(acting during training keeps the online ones); 0 = the online parameters")
+    act_with_average: bool = _f(False, None, "DQN with policy_average > 0: act during training with the averaged "
+                                "parameters too, so the replay holds the saved policy's own states")
     n_step: int = _f(1, _at_least(1), "n-step returns: rewards summed over up to n steps of a stream (stopping at "
                      "an episode end) before bootstrapping with gamma^n; 1 = one-step TD")
     bootstrap_on_truncation: bool = _f(False, None, "bootstrap through OUT_OF_TIME (papers: false)")
@@ -369,6 +371,9 @@ def _cross_checks(cfg: Config):
     if a.policy_average > 0 and a.name != "dqn":
         raise ConfigError(f"algo.policy_average: got {a.policy_average!r}, allowed: 0 when algo.name is "
                           f"{a.name!r} (it is a DQN option)")
+    if a.act_with_average and not a.policy_average > 0:
+        raise ConfigError(f"algo.act_with_average: got {a.act_with_average!r}, allowed: false unless "
+                          f"algo.policy_average > 0 (got {a.policy_average!r})")
     if a.name == "dqn" and a.form != "auto":
         raise ConfigError(f"algo.form: got {a.form!r}, allowed: 'auto' when algo.name is 'dqn'")
     # every sweep point must be a valid config

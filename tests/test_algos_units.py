@@ -432,3 +432,28 @@ def test_policy_average_is_a_moving_average_of_the_online_parameters():
     tr = Trainer(C.load_config("configs/smoke.yaml", sets=["algo.policy_average=0.01"]))
     runner = tr.init(jax.random.PRNGKey(0), tr.default_hparams())
     assert tr.policy_params(runner) is runner.learner.avg_params
+
+
+def test_act_with_average_acts_with_the_averaged_parameters():
+    """algo.act_with_average: exploration acts greedily w.r.t. the averaged parameters, not the
+    online ones (epsilon 0 here, so the action is the greedy one)."""
+    from jaxsoccer import config as C
+    from jaxsoccer.algos import hparams as H
+    from jaxsoccer.algos.dqn import DQN
+
+    algo = {"network": {"hidden": [8]}, "policy_average": 0.1, "epsilon": {"start": 0.0, "end": 0.0}}
+    obs = jax.random.normal(jax.random.PRNGKey(2), (64, 1, 1, 2)) * 3.0  # (E, A, k, obs)
+    mask = jnp.ones((64, 1, 3), bool)
+    acts = {}
+    for flag in (False, True):
+        cfg = C.from_dict({"algo": dict(algo, act_with_average=flag)})
+        hp = H.from_config(cfg)
+        dqn = DQN(cfg.algo, 3, (2,), clip=False)
+        ls = dqn.init(jax.random.PRNGKey(0), hp)
+        ls = ls.replace(avg_params=dqn.init(jax.random.PRNGKey(5), hp).params)  # an average unlike the online
+        a, stored, _, eps = dqn.act(ls, hp, obs, mask, jax.random.PRNGKey(3), jnp.int32(10), None)
+        assert float(eps) == 0.0
+        used = ls.avg_params if flag else ls.params
+        np.testing.assert_array_equal(np.asarray(a), np.asarray(dqn.greedy(used, obs, mask)))
+        acts[flag] = np.asarray(a)
+    assert (acts[True] != acts[False]).any()  # the two parameter sets disagree somewhere

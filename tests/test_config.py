@@ -53,6 +53,8 @@ def test_set_overrides_parse_yaml_scalars():
     ("algo: {name: ddpg, advantage_learning: 0.5}", [], r"algo\.advantage_learning: got 0\.5, allowed: 0 when"),
     ("algo: {policy_average: 1.5}", [], r"algo\.policy_average: got 1\.5, allowed: a number in \[0, 1\]"),
     ("algo: {name: ddpg, policy_average: 0.01}", [], r"algo\.policy_average: got 0\.01, allowed: 0 when"),
+    ("algo: {act_with_average: true}", [], r"algo\.act_with_average: got True, allowed: false unless "
+     r"algo\.policy_average > 0 \(got 0\.0\)"),
     ("train: {sweep: {algo.batch_size: [32, 64]}}", [], r"key 'algo\.batch_size' cannot be swept"),
     ("train: {sweep: {algo.lr: []}}", [], r"train\.sweep\.algo\.lr: expected a non-empty list"),
     ("train: {sweep: {algo.gamma: [0.9, 2.0]}}", [], r"algo\.gamma: got 2\.0, allowed: a number in \[0, 1\]"),

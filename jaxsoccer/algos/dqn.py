@@ -15,6 +15,8 @@
   exponential moving average of the online parameters (Polyak averaging of iterates), while
   acting during training keeps the online ones. A greedy snapshot of the online network can sit
   on no-op actions whose Q gap is below its update-to-update jitter; the average smooths that out.
+  With ``algo.act_with_average`` the average also acts during training, so the replay holds the
+  states the saved policy visits (its own deadlocks included) rather than the online one's.
 * ``bootstrap_on_truncation`` (traced 0/1): whether OUT_OF_TIME bootstraps; the papers treat every
   trial end as terminal (0).
 """
@@ -114,7 +116,8 @@ class DQN:
     def act(self, ls: DQNState, hp, obs_stack, mask, key, env_steps, noise):
         """Epsilon-greedy over legal actions: ``(env_action, stored_action, noise, epsilon)``."""
         eps = common.epsilon_schedule(self.algo.epsilon.schedule, hp.eps_start, hp.eps_end, hp.eps_steps, env_steps)
-        a = self.epsilon_greedy(ls.params, obs_stack, mask, key, eps)
+        params = ls.avg_params if self.algo.act_with_average else ls.params
+        a = self.epsilon_greedy(params, obs_stack, mask, key, eps)
         return a, a, noise, eps
 
     # -- learning -------------------------------------------------------------------------------
