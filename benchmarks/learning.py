@@ -8,7 +8,8 @@ steps, wall time on this machine, the final greedy goal rate (or defense success
 ``--steps`` / ``--seeds`` cap every config's budget (recorded in the row as ``budget_capped``, so
 the table says when a figure comes from less than the config's own budget); ``--ingest`` takes a
 finished ``python -m jaxsoccer.train`` folder of that config instead of running it again (its
-``run.json`` wall time is reported).
+``run.json`` wall time is reported, summed over the sessions of a resumed run, and further
+evaluations saved beside ``eval.json`` as ``eval_*.json`` are added to the row).
 
 Writes benchmarks/results/learning.json (merged with earlier results for configs not rerun) and
 prints a Markdown table for the README. Each run goes through ``python -m jaxsoccer.train`` in a
@@ -79,12 +80,27 @@ def _last_training_rate(out, metric):
     return rate if metric == "goal_rate" else 1.0 - rate  # defense success = 1 - goal rate
 
 
+def _other_evals(out, metric):
+    """Further evaluations of the run's saved policy kept beside ``eval.json`` as ``eval_*.json``
+    (``python -m jaxsoccer.evaluate --run DIR --epsilon 0.05 --output DIR/eval_eps0.05.json``)."""
+    rows = []
+    for fn in sorted(os.listdir(out)):
+        if fn.startswith("eval_") and fn.endswith(".json"):
+            with open(os.path.join(out, fn)) as f:
+                ev = json.load(f)
+            rows.append({"file": fn, "eval_epsilon": ev.get("eval_epsilon", 0.0), "episodes": ev.get("episodes"),
+                         "value": ev.get(metric), "ci95": ev.get(f"{metric}_ci95"),
+                         "per_seed": ev.get(f"per_seed_{metric}")})
+    return rows
+
+
 def run_one(name, runs_dir, quick, steps=None, seeds=None, ingest=None):
     cfg = os.path.join(ROOT, "configs", f"{name}.yaml")
     if ingest:
         out = ingest
         with open(os.path.join(out, "run.json")) as f:
-            wall = json.load(f)["wall_time_s"]
+            info = json.load(f)
+        wall = info.get("wall_time_total_s", info["wall_time_s"])  # a resumed run: all its sessions
     else:
         out = os.path.join(runs_dir, name)
         cmd = [sys.executable, "-m", "jaxsoccer.train", "--config", cfg, "--out", out, "--force", "--no-progress"]
@@ -130,6 +146,7 @@ def run_one(name, runs_dir, quick, steps=None, seeds=None, ingest=None):
                               or (run.get("seeds") or 1) < cfg_seeds),
         "training_rate_last_chunk": _last_training_rate(out, metric),
         "eval_epsilon": ev.get("eval_epsilon", 0.0),
+        "other_evals": _other_evals(out, metric),
     }
     if target is not None:
         tm, tv = target
@@ -153,6 +170,10 @@ def table(rows):
         met = "" if "target_met" not in r else (" (target met)" if r["target_met"] else " (target missed)")
         if r.get("eval_epsilon"):
             met += f" (epsilon-greedy {r['eval_epsilon']:g})"
+        for o in r.get("other_evals") or []:
+            oci = o["ci95"] or [float("nan"), float("nan")]
+            tag = f"epsilon-greedy {o['eval_epsilon']:g}" if o.get("eval_epsilon") else "greedy"
+            met += f"; {tag}: {100 * o['value']:.1f} % ({100 * oci[0]:.1f}-{100 * oci[1]:.1f})"
         base = "" if r["npc_baseline"] is None else f"{100 * r['npc_baseline']:.1f} %"
         tr = r.get("training_rate_last_chunk")
         tr = "" if tr is None else f"{100 * tr:.1f} %"

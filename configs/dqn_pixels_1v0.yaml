@@ -7,21 +7,21 @@
 # Network: the small_cnn torso, the Nature DQN layout (conv 8x8/4, 4x4/2, 3x3/1, dense 512; inputs
 # scaled to [0, 1]) at half the conv widths, with a dueling head (see the deviations below;
 # nature_cnn is seed 002's).
-# Budget: total_env_steps counts env steps of 4 cycles each (action_repeat: 4), so its 160,000 steps
-# are at most 640,000 server cycles (fewer: a step ends early at a trial end).
-# Result (benchmarks/results/learning.json): 56.7 % greedy goals (2 seeds x 500 episodes: 57.6 %,
-# 55.8 %) after 160,000 steps per seed, 27 min on 2 CPU cores (one seed per core); target missed.
+# Budget: total_env_steps counts env steps of 4 cycles each (action_repeat: 4), so its 240,000 steps
+# are at most 960,000 server cycles (fewer: a step ends early at a trial end).
+# Result (benchmarks/results/learning.json): 61.7 % greedy goals (2 seeds x 500 episodes: 62.0 %,
+# 61.4 %) and 81.8 % epsilon-greedy goals at epsilon 0.05, the evaluation protocol of Atari DQN
+# (Mnih et al. 2015; 80.8 %, 82.8 %), after 240,000 steps per seed, 44 min on 2 CPU cores (one
+# seed per core). The >= 80 % target is met under the epsilon-0.05 protocol only; greedy misses it.
+# (At 160,000 steps: 56.7 % greedy, 78.2 % at epsilon 0.05.)
 # The greedy policy deadlocks on no-op actions (README, "Pixel observations"): it reaches the ball
 # with MOVE and keeps choosing MOVE, which has nothing left to do, or it starts with SHOOT /
 # DRIBBLE, which do nothing without the ball. The image then stops changing, and no-op actions are
-# worth only gamma^n times the state's value, a gap below the jitter of the online network's Q
-# from one update to the next. That jitter is why the training-time rate (70-80 % at epsilon 0.05)
-# is far above any frozen snapshot's (an 80K-step policy that scored 70 % while it trained scored
-# 18-22 % frozen, at the same epsilon 0.05). policy_average saves a moving average of the online
-# parameters (rate 0.001 per update), which smooths the jitter: greedy 60.4 % / 58.0 % per seed
-# (1000 episodes each) against 40.9 % / 50.3 % for the last online snapshot of the same runs
-# (rate 0.0003: 60.2 / 58.4 %; 0.003: 58.0 / 55.5 %; 0.0001 averages in the early, untrained
-# parameters: 0.6 / 1.7 %).
+# worth only gamma^n times the state's value, a gap below the policy's Q errors there; a greedy
+# policy never leaves such a state, an epsilon-greedy one does.
+# policy_average saves a moving average of the online parameters (rate 0.001 per update): the last
+# online snapshot's greedy rate is far lower (40.9 % / 50.3 % per seed at 160,000 steps against
+# 60.4 % / 58.0 % for the average, 1000 episodes each).
 # Deviations from seed 002, each because the plain set-up learned less within a CPU budget:
 #  - action_repeat: 4, the frame skip of Atari DQN (Mnih et al. 2015): each chosen action is held
 #    for 4 cycles, a 4x shorter horizon in decisions (0.3 % greedy after 300K one-cycle steps);
@@ -69,7 +69,7 @@ algo:
 train:
   seeds: 2
   num_envs: 32
-  total_env_steps: 160000
+  total_env_steps: 240000
   chunk_env_steps: 20000
   eval_episodes: 1000
   eval_max_steps: 1000

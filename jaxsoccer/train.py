@@ -10,7 +10,9 @@ goal rate, and writes into ``DIR``:
 * ``policy.msgpack`` + ``policy.json``: final policy parameters (batched over grid point and seed)
   and the config needed to rebuild the network;
 * ``eval.json``: greedy evaluation report (see :mod:`jaxsoccer.evaluate`);
-* ``learning_curve.png`` and ``run.json`` (status, wall time, throughput);
+* ``learning_curve.png`` and ``run.json`` (status, wall time, throughput): ``wall_time_s`` is this
+  session's, ``wall_time_total_s`` adds the earlier sessions of a resumed run up to its checkpoint
+  (``metrics.csv``'s ``wall_time`` column counts the same way);
 * ``tensorboard/p<point>_s<seed>/``: the metrics.csv scalars as TensorBoard events against env
   steps, when ``tensorboardX`` is installed (``pip install 'jaxsoccer[tensorboard]'``; without it
   one info line says so): ``tensorboard --logdir DIR/tensorboard``.
@@ -237,6 +239,21 @@ def _runner_template(trainer: Trainer, keys, hp):
     return zeros_like_shapes(jax.eval_shape(init, keys, hp, trainer.env_params))
 
 
+def _previous_wall_time(out: str) -> float:
+    """Seconds the earlier sessions of a resumed run took up to its last checkpoint (a completed
+    session's include its evaluation): ``run.json``'s ``wall_time_total_s`` (written with every
+    checkpoint), else the ``wall_time_s`` of a completed session (files from before the total was
+    kept), else 0."""
+    try:
+        with open(os.path.join(out, "run.json")) as f:
+            info = json.load(f)
+    except (OSError, ValueError):
+        return 0.0
+    if "wall_time_total_s" in info:
+        return float(info["wall_time_total_s"])
+    return float(info.get("wall_time_s", 0.0)) if info.get("status") == "complete" else 0.0
+
+
 def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool = True,
                  log=lambda s: print(s, file=sys.stderr)) -> Dict:
     """Train ``cfg`` into folder ``out`` (prepared by :func:`prepare_out_dir`); returns the eval report."""
@@ -259,6 +276,11 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
         info.update(kw)
         checkpoint.atomic_write_text(os.path.join(out, "run.json"), json.dumps(info, indent=2) + "\n")
 
+    prior_s = _previous_wall_time(out) if resume else 0.0
+
+    def total_s():
+        return round(prior_s + time.time() - t_start, 2)
+
     if resume:
         template = {"chunk": np.int64(0), "runner": _runner_template(trainer, keys, hp)}
         state = checkpoint.load(ckpt_path, template)
@@ -268,7 +290,7 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
     else:
         start, rows = 0, []
         runner = trainer.batched("init")(keys, hp, env_params)
-    status("running", chunk=start)
+    status("running", chunk=start, wall_time_total_s=round(prior_s, 2))
     tb = _TensorBoard(os.path.join(out, "tensorboard"), start * trainer.chunk_env_steps + 1 if resume else None, log)
     chunk_fn = trainer.batched("chunk")
     bar = tqdm(total=trainer.num_chunks, initial=start, disable=not progress, unit="chunk", file=sys.stderr,
@@ -278,7 +300,7 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
         runner, m = chunk_fn(runner, hp, env_params)
         m = jax.device_get(m)
         steps_done += trainer.chunk_env_steps * n_seeds * n_points
-        new_rows = _metric_rows(m, c, points, time.time() - t_start)
+        new_rows = _metric_rows(m, c, points, total_s())
         rows.extend(new_rows)
         tb.write(new_rows)
         with np.errstate(all="ignore"):
@@ -294,7 +316,7 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
         write_metrics_csv(metrics_path, rows)
         if (c + 1) % cfg.train.checkpoint_every == 0 or c + 1 == trainer.num_chunks:
             checkpoint.save(ckpt_path, {"chunk": np.int64(c + 1), "runner": runner})
-            status("running", chunk=c + 1)
+            status("running", chunk=c + 1, wall_time_total_s=total_s())
     bar.close()
     tb.close()
     loop_wall = time.time() - t_loop
@@ -312,7 +334,7 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
     report = evaluate_policy(trainer, policy, cfg.train.eval_episodes, cfg.train.seed, points)
     write_report(os.path.join(out, "eval.json"), report)
     sps = steps_done / loop_wall if loop_wall > 0 and steps_done else float("nan")
-    status("complete", chunk=trainer.num_chunks, wall_time_s=round(time.time() - t_start, 2),
+    status("complete", chunk=trainer.num_chunks, wall_time_s=round(time.time() - t_start, 2), wall_time_total_s=total_s(),
            train_loop_s=round(loop_wall, 2), env_steps_per_s=round(sps, 1))
     log(summary_line(report))
     log(f"wrote {out} ({time.time() - t_start:.1f} s; {sps:,.0f} env steps/s in the training loop, compile included)")

@@ -114,7 +114,10 @@ def test_resume_force_and_defense_report_in_process(tmp_path):
     # interrupted run: one chunk, then resumed to the full budget
     assert train.main(base + ["--out", part, "--set", "train.total_env_steps=800"]) == 0
     assert train.main(base + ["--out", part, "--resume", "--set", "algo.lr=0.01"]) == 2  # config differs
+    first_s = json.load(open(os.path.join(part, "run.json")))["wall_time_total_s"]
     assert train.main(base + ["--out", part, "--resume"]) == 0
+    info = json.load(open(os.path.join(part, "run.json")))
+    assert info["wall_time_total_s"] == pytest.approx(first_s + info["wall_time_s"], abs=0.05)  # both sessions
     a = open(os.path.join(full, "policy.msgpack"), "rb").read()
     b = open(os.path.join(part, "policy.msgpack"), "rb").read()
     assert a == b  # bit-identical final parameters
@@ -130,3 +133,16 @@ def test_resume_force_and_defense_report_in_process(tmp_path):
     lo, hi = ev["defense_success_rate_ci95"]
     assert lo <= ev["defense_success_rate"] <= hi
     assert yaml.safe_load(open(os.path.join(full, "config.yaml")))["env"]["defense"] is True
+
+
+def test_previous_wall_time_reads_the_total_or_a_completed_session(tmp_path):
+    from jaxsoccer.train import _previous_wall_time
+
+    assert _previous_wall_time(str(tmp_path)) == 0.0  # no run.json
+    path = tmp_path / "run.json"
+    path.write_text(json.dumps({"status": "running", "chunk": 3, "wall_time_total_s": 12.5}))
+    assert _previous_wall_time(str(tmp_path)) == 12.5
+    path.write_text(json.dumps({"status": "complete", "wall_time_s": 7.0}))  # written before the total existed
+    assert _previous_wall_time(str(tmp_path)) == 7.0
+    path.write_text(json.dumps({"status": "running", "chunk": 0}))
+    assert _previous_wall_time(str(tmp_path)) == 0.0
