@@ -7,13 +7,13 @@
 # Network: the small_cnn torso, the Nature DQN layout (conv 8x8/4, 4x4/2, 3x3/1, dense 512; inputs
 # scaled to [0, 1]) at half the conv widths, with a dueling head (see the deviations below;
 # nature_cnn is seed 002's).
-# Budget: total_env_steps counts env steps of 4 cycles each (action_repeat: 4), so its 240,000 steps
-# are at most 960,000 server cycles (fewer: a step ends early at a trial end).
-# Result (benchmarks/results/learning.json): 61.7 % greedy goals (2 seeds x 500 episodes: 62.0 %,
-# 61.4 %) and 81.8 % epsilon-greedy goals at epsilon 0.05, the evaluation protocol of Atari DQN
-# (Mnih et al. 2015; 80.8 %, 82.8 %), after 240,000 steps per seed, 44 min on 2 CPU cores (one
-# seed per core). The >= 80 % target is met under the epsilon-0.05 protocol only; greedy misses it.
-# (At 160,000 steps: 56.7 % greedy, 78.2 % at epsilon 0.05.)
+# Budget: total_env_steps counts env steps of 4 cycles each (action_repeat: 4), so its 320,000 steps
+# are at most 1,280,000 server cycles (fewer: a step ends early at a trial end).
+# Result (benchmarks/results/learning.json): 84.3 % epsilon-greedy goals at epsilon 0.05, the
+# evaluation protocol of Atari DQN (Mnih et al. 2015; 2 seeds x 500 episodes: 84.6 %, 84.0 %), and
+# 67.9 % greedy goals (64.2 %, 71.6 %), after 320,000 steps per seed; about 60 min on 2 CPU cores
+# (one seed per core). The >= 80 % target is met under the epsilon-0.05 protocol only; greedy
+# misses it. (240,000 steps: 81.8 % / 61.7 % greedy; 160,000: 78.2 % / 56.7 %.)
 # The greedy policy deadlocks on no-op actions (README, "Pixel observations"): it reaches the ball
 # with MOVE and keeps choosing MOVE, which has nothing left to do, or it starts with SHOOT /
 # DRIBBLE, which do nothing without the ball. The image then stops changing, and no-op actions are
@@ -69,7 +69,7 @@ algo:
 train:
   seeds: 2
   num_envs: 32
-  total_env_steps: 240000
+  total_env_steps: 320000
   chunk_env_steps: 20000
   eval_episodes: 1000
   eval_max_steps: 1000
