@@ -88,6 +88,8 @@ def _other_evals(out, metric):
         if fn.startswith("eval_") and fn.endswith(".json"):
             with open(os.path.join(out, fn)) as f:
                 ev = json.load(f)
+            if ev.get(metric) is None:  # not an evaluation report of this metric
+                continue
             rows.append({"file": fn, "eval_epsilon": ev.get("eval_epsilon", 0.0), "episodes": ev.get("episodes"),
                          "value": ev.get(metric), "ci95": ev.get(f"{metric}_ci95"),
                          "per_seed": ev.get(f"per_seed_{metric}")})

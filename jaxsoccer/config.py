@@ -166,7 +166,7 @@ class AlgoConfig:
                                    "(argmax unchanged); 0 = off (plain Q-learning targets)")
     policy_average: float = _f(0.0, _unit, "DQN: the saved and evaluated policy uses an exponential moving "
                                "average of the online parameters, updated with this rate per gradient update "
-                               "(acting during training keeps the online ones); 0 = the online parameters")
+                               "(acting during training keeps the online ones unless act_with_average); 0 = the online parameters")
     act_with_average: bool = _f(False, None, "DQN with policy_average > 0: act during training with the averaged "
                                 "parameters too, so the replay holds the saved policy's own states")
     n_step: int = _f(1, _at_least(1), "n-step returns: rewards summed over up to n steps of a stream (stopping at "
