@@ -11,6 +11,7 @@ jaxsoccer's benchmarks so that ratios stay meaningful on a shared, drifting mach
 
 Results: benchmarks/results/calibration.json.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -19,7 +20,6 @@ import os
 import sys
 
 import jax
-import numpy as np
 
 import jaxsoccer  # noqa: F401  (device split)
 from benchmarks.common import machine_info, rate, time_compiled, write_json
@@ -54,7 +54,7 @@ def toy_rates(B, T):
     if ndev > 1 and B % ndev == 0:
         from jax.sharding import PartitionSpec as P
 
-        from jaxsoccer.parallel import _shard_map, batch_mesh
+        from jaxsoccer.util.parallel import _shard_map, batch_mesh
 
         local = make_run(B // ndev, T)
         fn = jax.jit(_shard_map()(lambda k: local(k[0])[None], mesh=batch_mesh(), in_specs=P("batch"), out_specs=P("batch"), check_vma=False))

@@ -1,5 +1,6 @@
 """Shared benchmark plumbing: machine description, timing (median of >= 3 runs after a warm-up,
 compile time apart), and atomic JSON output under benchmarks/results/."""
+
 from __future__ import annotations
 
 import json

@@ -6,6 +6,7 @@ env (jitted step, host loop) for the speed-up ratio. Results: benchmarks/results
 
     python -m benchmarks.env_throughput [--quick] [--scenarios 1v1,2v2] [--batches 1,1024,8192]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -16,7 +17,7 @@ import jax.numpy as jnp
 
 import jaxsoccer  # noqa: F401  (splits the CPU into one device per core)
 from benchmarks.common import machine_info, rate, time_compiled, write_json
-from jaxsoccer.parallel import batch_mesh, shard_batched
+from jaxsoccer.util.parallel import batch_mesh, shard_batched
 
 
 def make_rollout(env, params, B, T):
@@ -51,7 +52,7 @@ def python_loop(env, params, steps):
     a = sample(key, state)
     jax.block_until_ready(step(key, state, a, params))
     t0 = time.perf_counter()
-    for i in range(steps):
+    for _i in range(steps):
         key, ka, ks = jax.random.split(key, 3)
         a = sample(ka, state)
         obs, state, r, term, trunc, info = step(ks, state, a, params)
@@ -88,9 +89,24 @@ def main(argv=None):
             for mode, fn in modes:
                 t = time_compiled(fn, keys)
                 r = rate(B * T, t)
-                rows.append(dict(scenario=name, obs=a.obs, players=P, batch=B, steps=T, devices=mode, env_steps_per_s=r,
-                                 player_steps_per_s=r["median"] * P, compile_s=t["compile_s"], run_s=t["median_s"]))
-                print(f"{name:5s} B={B:6d} T={T:5d} [{mode}]  {r['median']:12,.0f} env-steps/s (min {r['min']:,.0f}, max {r['max']:,.0f}; compile {t['compile_s']:.1f} s)", flush=True)
+                rows.append(
+                    dict(
+                        scenario=name,
+                        obs=a.obs,
+                        players=P,
+                        batch=B,
+                        steps=T,
+                        devices=mode,
+                        env_steps_per_s=r,
+                        player_steps_per_s=r["median"] * P,
+                        compile_s=t["compile_s"],
+                        run_s=t["median_s"],
+                    )
+                )
+                print(
+                    f"{name:5s} B={B:6d} T={T:5d} [{mode}]  {r['median']:12,.0f} env-steps/s (min {r['min']:,.0f}, max {r['max']:,.0f}; compile {t['compile_s']:.1f} s)",
+                    flush=True,
+                )
         loop = python_loop(env, params, 200 if a.quick else 1000)
         rows.append(dict(scenario=name, obs=a.obs, players=P, batch=1, devices="python loop", env_steps_per_s={"median": loop}))
         print(f"{name:5s} python loop over one env: {loop:,.0f} env-steps/s", flush=True)

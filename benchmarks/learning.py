@@ -15,6 +15,7 @@ Writes benchmarks/results/learning.json (merged with earlier results for configs
 prints a Markdown table for the README. Each run goes through ``python -m jaxsoccer.train`` in a
 subprocess (its own compile, as a user would run it); run folders go to ``--runs``.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -38,7 +39,12 @@ CONFIGS = {
     "defense_dqn": ("DQN defender, defense_1v2", "seed 001 DQN 110k: 51-76 %", ("1v2", "defense"), None),
     "defense_dueling_ddqn": ("Dueling DDQN defender, defense_1v2", "seed 001 DDQN 110k: 63-84 %", ("1v2", "defense"), None),
     "defense_ddpg": ("DDPG (argmax) defender, defense_1v2", "seed 001 DDPG 110k: 70-95 %", ("1v2", "defense"), ("defense_success_rate", "baseline")),
-    "dqn_pixels_1v0": ("Dueling Double DQN (gamma 0.95, averaged parameters), small CNN on 84x84 pixels (4 frames), 1v0, 4 cycles per step", "seed 002: 98.45 %", ("1v0", "goal"), ("goal_rate", 0.80)),
+    "dqn_pixels_1v0": (
+        "Dueling Double DQN (gamma 0.95, averaged parameters), small CNN on 84x84 pixels (4 frames), 1v0, 4 cycles per step",
+        "seed 002: 98.45 %",
+        ("1v0", "goal"),
+        ("goal_rate", 0.80),
+    ),
     "pddpg_1v0": ("P-DDPG (low-level DASH/TURN/TACKLE/KICK), 1v0", "Hausknecht & Stone: scores reliably", ("1v0", "goal"), None),
 }
 
@@ -55,7 +61,7 @@ def npc_baseline(scenario, kind):
 
 
 def _config_budget(name):
-    from jaxsoccer import config as C
+    from jaxsoccer.algos import config as C
 
     cfg = C.load_config(os.path.join(ROOT, "configs", f"{name}.yaml"))
     return cfg.train.total_env_steps, cfg.train.seeds
@@ -90,9 +96,16 @@ def _other_evals(out, metric):
                 ev = json.load(f)
             if ev.get(metric) is None:  # not an evaluation report of this metric
                 continue
-            rows.append({"file": fn, "eval_epsilon": ev.get("eval_epsilon", 0.0), "episodes": ev.get("episodes"),
-                         "value": ev.get(metric), "ci95": ev.get(f"{metric}_ci95"),
-                         "per_seed": ev.get(f"per_seed_{metric}")})
+            rows.append(
+                {
+                    "file": fn,
+                    "eval_epsilon": ev.get("eval_epsilon", 0.0),
+                    "episodes": ev.get("episodes"),
+                    "value": ev.get(metric),
+                    "ci95": ev.get(f"{metric}_ci95"),
+                    "per_seed": ev.get(f"per_seed_{metric}"),
+                }
+            )
     return rows
 
 
@@ -107,7 +120,16 @@ def run_one(name, runs_dir, quick, steps=None, seeds=None, ingest=None):
         out = os.path.join(runs_dir, name)
         cmd = [sys.executable, "-m", "jaxsoccer.train", "--config", cfg, "--out", out, "--force", "--no-progress"]
         if quick:
-            cmd += ["--set", "train.total_env_steps=20000", "--set", "train.chunk_env_steps=10000", "--set", "train.eval_episodes=200", "--set", "train.seeds=1"]
+            cmd += [
+                "--set",
+                "train.total_env_steps=20000",
+                "--set",
+                "train.chunk_env_steps=10000",
+                "--set",
+                "train.eval_episodes=200",
+                "--set",
+                "train.seeds=1",
+            ]
         cfg_steps, cfg_seeds = _config_budget(name)
         if steps and steps < cfg_steps:
             cmd += ["--set", f"train.total_env_steps={steps}"]
@@ -144,8 +166,7 @@ def run_one(name, runs_dir, quick, steps=None, seeds=None, ingest=None):
         "npc_baseline": base,
         "quick": quick,
         "config_budget": {"total_env_steps": cfg_steps, "seeds": cfg_seeds},
-        "budget_capped": bool(quick or (run.get("total_env_steps_per_seed") or 0) < cfg_steps
-                              or (run.get("seeds") or 1) < cfg_seeds),
+        "budget_capped": bool(quick or (run.get("total_env_steps_per_seed") or 0) < cfg_steps or (run.get("seeds") or 1) < cfg_seeds),
         "training_rate_last_chunk": _last_training_rate(out, metric),
         "eval_epsilon": ev.get("eval_epsilon", 0.0),
         "other_evals": _other_evals(out, metric),
@@ -197,8 +218,7 @@ def main(argv=None):
     ap.add_argument("--runs", default=os.path.join(RESULTS, "runs"))
     ap.add_argument("--steps", type=int, default=None, help="cap: env steps per seed for every config run")
     ap.add_argument("--seeds", type=int, default=None, help="cap: seeds for every config run")
-    ap.add_argument("--ingest", action="append", default=[], metavar="NAME=RUN_DIR",
-                    help="use a finished training folder of config NAME instead of running it")
+    ap.add_argument("--ingest", action="append", default=[], metavar="NAME=RUN_DIR", help="use a finished training folder of config NAME instead of running it")
     a = ap.parse_args(argv)
     ingest = {}
     for item in a.ingest:

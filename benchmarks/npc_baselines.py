@@ -14,6 +14,7 @@ numbers (spec hfo.md section 6; fullstate figures where given).
 
     python -m benchmarks.npc_baselines [--episodes 2000] [--scenarios 1v0,1v1,...] [--quick]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -24,11 +25,12 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxsoccer import npc
 from jaxsoccer import physics as ph
-from jaxsoccer import referee
-from jaxsoccer.params import EnvConfig, EnvParams, make_layout
-from jaxsoccer.state import CAPTURED_BY_DEFENSE, GOAL, IN_GAME, OUT_OF_BOUNDS, OUT_OF_TIME
+from jaxsoccer.game import referee
+from jaxsoccer.game import scripted as npc
+from jaxsoccer.game.params import EnvConfig, EnvParams, make_layout
+from jaxsoccer.game.state import CAPTURED_BY_DEFENSE, GOAL, IN_GAME, OUT_OF_BOUNDS, OUT_OF_TIME
+from jaxsoccer.util.stats import wilson_interval
 
 # Real HFO, agent2d base teams, 1000 episodes each (spec section 6); fullstate where measured.
 REAL_HFO = {"1v0": 99.1, "1v1": 80.0, "1v2": 49.9, "2v1": 80.6, "2v2": 63.5}
@@ -43,7 +45,14 @@ def scenario(name):
 def make_game(n_off, n_def, offense_style="agent2d", defense_style="agent2d", params=None):
     """(layout, params, init(key) -> state, step(state, key) -> (state, status, length)) for one
     all-scripted game with same-step autoreset."""
-    cfg = EnvConfig(offense_agents=0, offense_npcs=n_off, defense_agents=0, defense_npcs=n_def, offense_team=offense_style if isinstance(offense_style, str) and "," not in offense_style else "agent2d", defense_team=defense_style if isinstance(defense_style, str) and "," not in defense_style else "agent2d")
+    cfg = EnvConfig(
+        offense_agents=0,
+        offense_npcs=n_off,
+        defense_agents=0,
+        defense_npcs=n_def,
+        offense_team=offense_style if isinstance(offense_style, str) and "," not in offense_style else "agent2d",
+        defense_team=defense_style if isinstance(defense_style, str) and "," not in defense_style else "agent2d",
+    )
     lay = make_layout(cfg)
     prm = EnvParams() if params is None else params
 
@@ -85,16 +94,6 @@ def make_runner(n_off, n_def, batch, chunk, offense_style="agent2d", defense_sty
     return init_b, run_chunk
 
 
-def wilson(k, n, z=1.959964):
-    if n == 0:
-        return (0.0, 0.0)
-    p = k / n
-    den = 1 + z * z / n
-    c = (p + z * z / (2 * n)) / den
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return (c - h, c + h)
-
-
 def run_scenario(name, episodes, batch=None, chunk=100, seed=0, offense_style="agent2d", defense_style="agent2d", max_chunks=400, verbose=True):
     n_off, n_def = scenario(name)
     batch = batch or min(episodes, 1000)
@@ -102,7 +101,6 @@ def run_scenario(name, episodes, batch=None, chunk=100, seed=0, offense_style="a
     init_b, run_chunk = make_runner(n_off, n_def, batch, chunk, offense_style, defense_style)
     key = jax.random.PRNGKey(seed)
     k0, key = jax.random.split(key)
-    t0 = time.perf_counter()
     states = init_b(k0)
     jax.block_until_ready(states)
     outcomes = [[] for _ in range(batch)]
@@ -110,7 +108,7 @@ def run_scenario(name, episodes, batch=None, chunk=100, seed=0, offense_style="a
     steps = 0
     t_compile = None
     t_run = 0.0
-    for c in range(max_chunks):
+    for _c in range(max_chunks):
         key, kc = jax.random.split(key)
         t1 = time.perf_counter()
         states, status, length = run_chunk(states, kc)
@@ -135,7 +133,7 @@ def run_scenario(name, episodes, batch=None, chunk=100, seed=0, offense_style="a
     flat_len = [x for o in lengths for x in o]
     n = len(flat)
     cnt = {s: sum(1 for x in flat if x == s) for s in (GOAL, CAPTURED_BY_DEFENSE, OUT_OF_BOUNDS, OUT_OF_TIME)}
-    lo, hi = wilson(cnt[GOAL], n)
+    lo, hi = wilson_interval(cnt[GOAL], n)
     res = {
         "goal_rate": cnt[GOAL] / n,
         "goal_rate_ci95": [lo, hi],
@@ -155,7 +153,10 @@ def run_scenario(name, episodes, batch=None, chunk=100, seed=0, offense_style="a
     if name in REAL_HFO_NOTE:
         res["real_hfo_note"] = REAL_HFO_NOTE[name]
     if verbose:
-        print(f"{name}: {n} episodes, goal {100 * res['goal_rate']:.1f}% [{100 * lo:.1f}, {100 * hi:.1f}], captured {100 * res['captured_rate']:.1f}%, oob {100 * res['out_of_bounds_rate']:.1f}%, time {100 * res['out_of_time_rate']:.1f}%, mean length {res['mean_length']:.1f}; {res['game_steps_per_s'] or 0:,.0f} game-steps/s", flush=True)
+        print(
+            f"{name}: {n} episodes, goal {100 * res['goal_rate']:.1f}% [{100 * lo:.1f}, {100 * hi:.1f}], captured {100 * res['captured_rate']:.1f}%, oob {100 * res['out_of_bounds_rate']:.1f}%, time {100 * res['out_of_time_rate']:.1f}%, mean length {res['mean_length']:.1f}; {res['game_steps_per_s'] or 0:,.0f} game-steps/s",
+            flush=True,
+        )
     return res
 
 
@@ -206,7 +207,7 @@ def step_cost(name="2v2", batch=1024, steps=50, seed=0, stages=3):
         return jnp.sum(s.world.pos)
 
     out = {}
-    for nm, fn in (("npc_commands", npc_only), ("physics_step", physics_only), ("game_step", full))[3 - stages:]:
+    for nm, fn in (("npc_commands", npc_only), ("physics_step", physics_only), ("game_step", full))[3 - stages :]:
         t0 = time.perf_counter()
         jax.block_until_ready(fn(states, jax.random.PRNGKey(1)))
         comp = time.perf_counter() - t0
@@ -261,8 +262,15 @@ def main(argv=None):
         g = 100 * r["goal_rate"]
         lo, hi = (100 * x for x in r["goal_rate_ci95"])
         gap = f"{g - real:+.1f}" if real is not None else "  -"
-        print(f"{name:>8} {g:6.1f} [{lo:5.1f}, {hi:5.1f}] {('%.1f' % real) if real is not None else '-':>15} {gap:>6}  {100 * r['captured_rate']:7.1f} {100 * r['out_of_bounds_rate']:5.1f} {100 * r['out_of_time_rate']:5.1f} {r['mean_length']:7.1f}")
-    payload = {"benchmark": "npc_baselines", "machine": machine_info(), "settings": {"physics_noise": True, "spawn": "HFO defaults", "frames_per_trial": 1000, "untouched_time": 100, "styles": "agent2d vs agent2d"}, "scenarios": res}
+        print(
+            f"{name:>8} {g:6.1f} [{lo:5.1f}, {hi:5.1f}] {('%.1f' % real) if real is not None else '-':>15} {gap:>6}  {100 * r['captured_rate']:7.1f} {100 * r['out_of_bounds_rate']:5.1f} {100 * r['out_of_time_rate']:5.1f} {r['mean_length']:7.1f}"
+        )
+    payload = {
+        "benchmark": "npc_baselines",
+        "machine": machine_info(),
+        "settings": {"physics_noise": True, "spawn": "HFO defaults", "frames_per_trial": 1000, "untouched_time": 100, "styles": "agent2d vs agent2d"},
+        "scenarios": res,
+    }
     if a.cost:
         payload["step_cost"] = step_cost()
         print("step cost (2v2, batch 1024):", {k: f"{v['games_per_s']:,.0f} games/s" for k, v in payload["step_cost"].items()})

@@ -7,6 +7,7 @@ Results: benchmarks/results/physics.json.
 
     python -m benchmarks.physics_throughput [--quick]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -60,7 +61,7 @@ def main(argv=None):
     batches = [1024] if a.quick else [1, 64, 1024, 4096, 16384]
     rows = []
     for P in (4, 10):
-        for noise in ((True,) if a.quick else (False, True)):  # quick: the env's setting (noise on)
+        for noise in (True,) if a.quick else (False, True):  # quick: the env's setting (noise on)
             for B in batches:
                 T = a.steps if not a.quick else 200
                 budget = 1_000_000 if P <= 4 else 300_000  # world-steps per timed run: 1-5 s here
@@ -70,7 +71,10 @@ def main(argv=None):
                 r = rate(B * T, t)
                 row = dict(players=P, noise=noise, batch=B, steps=T, world_steps_per_s=r, compile_s=t["compile_s"], run_s=t["median_s"])
                 rows.append(row)
-                print(f"players={P:2d} noise={int(noise)} B={B:6d} T={T:5d}  {r['median']:12,.0f} world-steps/s  (min {r['min']:,.0f}, max {r['max']:,.0f}; compile {t['compile_s']:.1f} s)", flush=True)
+                print(
+                    f"players={P:2d} noise={int(noise)} B={B:6d} T={T:5d}  {r['median']:12,.0f} world-steps/s  (min {r['min']:,.0f}, max {r['max']:,.0f}; compile {t['compile_s']:.1f} s)",
+                    flush=True,
+                )
     path = write_json("physics_quick.json" if a.quick else "physics.json", {"benchmark": "physics_throughput", "machine": machine_info(), "results": rows})
     print("wrote", path)
 

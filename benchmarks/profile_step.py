@@ -12,6 +12,7 @@ the shares still say where the work is. Results: benchmarks/results/profile.json
 
     python -m benchmarks.profile_step [--scenarios 1v1,2v2] [--batch 8192] [--quick]
 """
+
 from __future__ import annotations
 
 import argparse
@@ -21,10 +22,11 @@ import jax.numpy as jnp
 
 import jaxsoccer
 from benchmarks.common import machine_info, time_compiled, write_json
-from jaxsoccer import actions as act
-from jaxsoccer import npc, referee, rewards
 from jaxsoccer import physics as ph
-from jaxsoccer.fastrng import uniforms
+from jaxsoccer.game import actions as act
+from jaxsoccer.game import referee, rewards
+from jaxsoccer.game import scripted as npc
+from jaxsoccer.sim.fastrng import uniforms
 
 
 def _mid_game(env, params, B, warm_steps=30):
@@ -72,8 +74,7 @@ def stages(env, params):
 
     def physics_fast(state, cmd, key):
         u = uniforms(key, (lay.num_players + 1, ph.N_DRAWS), state.world.pos.dtype)
-        return ph.step(state.world, cmd, params.physics, uniforms=u, collision_iters=cfg.collision_iters,
-                       differentiable=dense)
+        return ph.step(state.world, cmd, params.physics, uniforms=u, collision_iters=cfg.collision_iters, differentiable=dense)
 
     def physics_threefry(state, cmd, key):
         return ph.step(state.world, cmd, params.physics, key, collision_iters=cfg.collision_iters, differentiable=dense)
@@ -130,12 +131,20 @@ def profile(scenario, B, reps, rng="fast"):
     rows = []
     for name, (f, args) in table.items():
         t = time_compiled(v(f), *[inputs[a] for a in args], reps=reps)
-        rows.append({"scenario": scenario, "stage": name, "batch": B, "median_us_per_env_step": 1e6 * t["median_s"] / B,
-                     "min_us": 1e6 * t["min_s"] / B, "max_us": 1e6 * t["max_s"] / B, "compile_s": t["compile_s"]})
+        rows.append(
+            {
+                "scenario": scenario,
+                "stage": name,
+                "batch": B,
+                "median_us_per_env_step": 1e6 * t["median_s"] / B,
+                "min_us": 1e6 * t["min_s"] / B,
+                "max_us": 1e6 * t["max_s"] / B,
+                "compile_s": t["compile_s"],
+            }
+        )
     step_us = next(r["median_us_per_env_step"] for r in rows if r["stage"] == "step")
     env_us = next(r["median_us_per_env_step"] for r in rows if r["stage"] == "step_env")
-    rows.append({"scenario": scenario, "stage": "autoreset (step - step_env)", "batch": B,
-                 "median_us_per_env_step": step_us - env_us})
+    rows.append({"scenario": scenario, "stage": "autoreset (step - step_env)", "batch": B, "median_us_per_env_step": step_us - env_us})
     for r in rows:
         r["share_of_step"] = r["median_us_per_env_step"] / step_us
     return rows
@@ -157,8 +166,7 @@ def main(argv=None):
         print(f"\n{s}, batch {B}, one device (us per env step, median; share of the whole step)")
         for r in rs:
             print(f"  {r['stage']:<30} {r['median_us_per_env_step']:8.3f} us  {100 * r['share_of_step']:5.1f} %")
-    path = write_json("profile_quick.json" if a.quick else "profile.json",
-                      {"benchmark": "profile_step", "machine": machine_info(), "results": rows})
+    path = write_json("profile_quick.json" if a.quick else "profile.json", {"benchmark": "profile_step", "machine": machine_info(), "results": rows})
     print(f"\nwrote {path}")
 
 

@@ -12,6 +12,7 @@ when installed). Every figure is the median of >= 3 timed runs after a warm-up, 
 compile time is reported apart. Ratios to the point-mass toy measured in the same run are given
 because absolute numbers on a shared machine drift.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -30,10 +31,34 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 SUITE = {
     "calibration": ("benchmarks.calibration", [], ["--quick"], "calibration.json", "calibration_quick.json"),
     "physics": ("benchmarks.physics_throughput", [], ["--quick"], "physics.json", "physics_quick.json"),
-    "env_high": ("benchmarks.env_throughput", ["--scenarios", "1v0,1v1,2v2,3v3,4v5", "--batches", "1024,8192"], ["--quick", "--scenarios", "1v1"], "env.json", "env_quick.json"),
-    "env_1v1_batches": ("benchmarks.env_throughput", ["--scenarios", "1v1", "--batches", "1,64,16384", "--out", "env_1v1_batches.json"], None, "env_1v1_batches.json", None),
-    "env_low": ("benchmarks.env_throughput", ["--scenarios", "1v1,2v2", "--obs", "low_level", "--batches", "8192", "--out", "env_low.json"], None, "env_low.json", None),
-    "env_pixels": ("benchmarks.env_throughput", ["--scenarios", "1v0,1v1", "--obs", "pixels", "--batches", "1024", "--out", "env_pixels.json"], None, "env_pixels.json", None),
+    "env_high": (
+        "benchmarks.env_throughput",
+        ["--scenarios", "1v0,1v1,2v2,3v3,4v5", "--batches", "1024,8192"],
+        ["--quick", "--scenarios", "1v1"],
+        "env.json",
+        "env_quick.json",
+    ),
+    "env_1v1_batches": (
+        "benchmarks.env_throughput",
+        ["--scenarios", "1v1", "--batches", "1,64,16384", "--out", "env_1v1_batches.json"],
+        None,
+        "env_1v1_batches.json",
+        None,
+    ),
+    "env_low": (
+        "benchmarks.env_throughput",
+        ["--scenarios", "1v1,2v2", "--obs", "low_level", "--batches", "8192", "--out", "env_low.json"],
+        None,
+        "env_low.json",
+        None,
+    ),
+    "env_pixels": (
+        "benchmarks.env_throughput",
+        ["--scenarios", "1v0,1v1", "--obs", "pixels", "--batches", "1024", "--out", "env_pixels.json"],
+        None,
+        "env_pixels.json",
+        None,
+    ),
     "npc": ("benchmarks.npc_baselines", ["--cost-only"], ["--cost-only", "--quick"], "npc.json", "npc.json"),
     "train": ("benchmarks.train_throughput", [], ["--quick"], "train.json", "train_quick.json"),
     "profile": ("benchmarks.profile_step", ["--scenarios", "1v1,2v2"], None, "profile.json", None),
@@ -79,7 +104,10 @@ def summary(quick, mem):
     pick = (lambda full, q: q) if quick else (lambda full, q: full)
     lines = ["# Benchmark summary", ""]
     m = machine_info()
-    lines += [f"Machine: {m['cpu']}, {m['cores']} cores, jax {m['jax']} ({m['backend']}, {m['devices']} devices), XLA_FLAGS={m['xla_flags']!r}; {m['date']}.", ""]
+    lines += [
+        f"Machine: {m['cpu']}, {m['cores']} cores, jax {m['jax']} ({m['backend']}, {m['devices']} devices), XLA_FLAGS={m['xla_flags']!r}; {m['date']}.",
+        "",
+    ]
     lines += ["Every figure: median of >= 3 timed runs after a warm-up (min-max in brackets); compile time apart.", ""]
     cal = _load(pick("calibration.json", "calibration_quick.json"))
     toy = {}
@@ -90,23 +118,42 @@ def summary(quick, mem):
             toy[k] = v["median"]
             lines.append(f"| point-mass toy, batch {r['batch']}, {k} | {_fmt(v['median'])} [{_fmt(v['min'])}-{_fmt(v['max'])}] | {v['compile_s']:.1f} |")
         gc = r.get("gymnax_cartpole") or {}
-        lines.append(f"| gymnax CartPole, batch {r['batch']} | " + (gc["skipped"] + " | |" if "skipped" in gc else f"{_fmt(gc['median'])} | {gc['compile_s']:.1f} |"))
+        lines.append(
+            f"| gymnax CartPole, batch {r['batch']} | " + (gc["skipped"] + " | |" if "skipped" in gc else f"{_fmt(gc['median'])} | {gc['compile_s']:.1f} |")
+        )
         if r.get("calib"):
             lines.append(f"| calib.py: 20 matmuls {r['calib']['calib_matmul_ms']} ms, 1e6 Python adds {r['calib']['calib_py_ms']} ms | | |")
         lines.append("")
     toy_best = max(toy.values()) if toy else None
     ph = _load(pick("physics.json", "physics_quick.json"))
     if ph:
-        lines += ["## Physics only (`physics.step` in a jitted scan, random commands)", "", "| players | noise | batch | world-steps/s | compile s |", "|---|---|---|---|---|"]
+        lines += [
+            "## Physics only (`physics.step` in a jitted scan, random commands)",
+            "",
+            "| players | noise | batch | world-steps/s | compile s |",
+            "|---|---|---|---|---|",
+        ]
         for r in ph["results"]:
             w = r["world_steps_per_s"]
-            lines.append(f"| {r['players']} | {'on' if r['noise'] else 'off'} | {r['batch']} | {_fmt(w['median'])} [{_fmt(w['min'])}-{_fmt(w['max'])}] | {r['compile_s']:.1f} |")
+            lines.append(
+                f"| {r['players']} | {'on' if r['noise'] else 'off'} | {r['batch']} | {_fmt(w['median'])} [{_fmt(w['min'])}-{_fmt(w['max'])}] | {r['compile_s']:.1f} |"
+            )
         lines.append("")
-    for fname, title in ((pick("env.json", "env_quick.json"), "high-level features"), (None if quick else "env_1v1_batches.json", "high-level features, 1v1 at more batch sizes"), (None if quick else "env_low.json", "low-level features"), (None if quick else "env_pixels.json", "pixels")):
+    for fname, title in (
+        (pick("env.json", "env_quick.json"), "high-level features"),
+        (None if quick else "env_1v1_batches.json", "high-level features, 1v1 at more batch sizes"),
+        (None if quick else "env_low.json", "low-level features"),
+        (None if quick else "env_pixels.json", "pixels"),
+    ):
         ev = _load(fname) if fname else None
         if not ev:
             continue
-        lines += [f"## Environment, {title} (scripted NPCs, random legal actions)", "", "| scenario | batch | devices | env-steps/s | x toy (same devices) | compile s |", "|---|---|---|---|---|---|"]
+        lines += [
+            f"## Environment, {title} (scripted NPCs, random legal actions)",
+            "",
+            "| scenario | batch | devices | env-steps/s | x toy (same devices) | compile s |",
+            "|---|---|---|---|---|---|",
+        ]
         for r in ev["results"]:
             e = r["env_steps_per_s"]
             ratio = ""
@@ -120,16 +167,34 @@ def summary(quick, mem):
     if npc and npc.get("step_cost"):
         sc = npc["step_cost"]
         length = (npc.get("scenarios", {}).get("2v2") or {}).get("mean_length")
-        lines += ["## Scripted-only games (2v2, agent2d vs agent2d, physics noise on)", "", "| part | games-steps/s (batch %d) | episodes/s |" % sc["game_step"]["batch"], "|---|---|---|"]
+        lines += [
+            "## Scripted-only games (2v2, agent2d vs agent2d, physics noise on)",
+            "",
+            "| part | games-steps/s (batch %d) | episodes/s |" % sc["game_step"]["batch"],
+            "|---|---|---|",
+        ]
         for k, v in sc.items():
             eps = f"{v['games_per_s'] / length:,.0f}" if (length and k == "game_step") else ""
             lines.append(f"| {k} | {_fmt(v['games_per_s'])} | {eps} |")
-        lines += ["", f"(episodes/s = game-steps/s / mean episode length {length:.1f} cycles from npc.json; real HFO: about 25 scripted 1v1 episodes/s)" if length else "", ""]
+        lines += [
+            "",
+            f"(episodes/s = game-steps/s / mean episode length {length:.1f} cycles from npc.json; real HFO: about 25 scripted 1v1 episodes/s)"
+            if length
+            else "",
+            "",
+        ]
     tr = _load(pick("train.json", "train_quick.json"))
     if tr:
-        lines += ["## End-to-end training (1v0, compiled loop)", "", "| learner | seeds | env-steps/s | updates/s | compile + first chunk s |", "|---|---|---|---|---|"]
+        lines += [
+            "## End-to-end training (1v0, compiled loop)",
+            "",
+            "| learner | seeds | env-steps/s | updates/s | compile + first chunk s |",
+            "|---|---|---|---|---|",
+        ]
         for r in tr["results"]:
-            lines.append(f"| {r['variant']} | {r['seeds']} | {_fmt(r['env_steps_per_s'])} | {_fmt(r['updates_per_s'])} | {r['compile_plus_first_chunk_s']:.1f} |")
+            lines.append(
+                f"| {r['variant']} | {r['seeds']} | {_fmt(r['env_steps_per_s'])} | {_fmt(r['updates_per_s'])} | {r['compile_plus_first_chunk_s']:.1f} |"
+            )
         lines.append("")
     prof = None if quick else _load("profile.json")
     if prof:
@@ -137,9 +202,14 @@ def summary(quick, mem):
         scen = list(dict.fromkeys(r["scenario"] for r in rows))
         stages = list(dict.fromkeys(r["stage"] for r in rows))
         by = {(r["scenario"], r["stage"]): r for r in rows}
-        lines += [f"## Where an env step's time goes (one device, batch {rows[0]['batch']}, mid-game states, random legal actions)", "",
-                  "Each stage jitted and timed alone (it then writes its outputs to memory, which the fused step need not: the stages add up to more than the step). us per env step (share of the whole step):", "",
-                  "| stage | " + " | ".join(scen) + " |", "|---|" + "---|" * len(scen)]
+        lines += [
+            f"## Where an env step's time goes (one device, batch {rows[0]['batch']}, mid-game states, random legal actions)",
+            "",
+            "Each stage jitted and timed alone (it then writes its outputs to memory, which the fused step need not: the stages add up to more than the step). us per env step (share of the whole step):",
+            "",
+            "| stage | " + " | ".join(scen) + " |",
+            "|---|" + "---|" * len(scen),
+        ]
         for st in stages:
             cells = [f"{by[(sc, st)]['median_us_per_env_step']:.2f} ({100 * by[(sc, st)]['share_of_step']:.0f} %)" if (sc, st) in by else "" for sc in scen]
             lines.append(f"| {st} | " + " | ".join(cells) + " |")
@@ -158,18 +228,25 @@ def summary(quick, mem):
             best[r["scenario"]] = max(best.get(r["scenario"], 0), r["env_steps_per_s"]["median"])
         for scen, target in (("1v1", 1_000_000), ("2v2", 300_000), ("4v5", 100_000)):
             if scen in best:
-                lines.append(f"- {scen}: {_fmt(best[scen])} env-steps/s (target {_fmt(target)}; {best[scen] / target:.0%} of it)" + (f"; {best[scen] / toy_best:.1%} of the point-mass toy" if toy_best and scen == "1v1" else ""))
+                lines.append(
+                    f"- {scen}: {_fmt(best[scen])} env-steps/s (target {_fmt(target)}; {best[scen] / target:.0%} of it)"
+                    + (f"; {best[scen] / toy_best:.1%} of the point-mass toy" if toy_best and scen == "1v1" else "")
+                )
     if tr:
         by = {(r["variant"], r["seeds"]): r for r in tr["results"]}
         one, eight = by.get(("dqn", 1)), by.get(("dqn", 8))
         if one:
             lines.append(f"- cold compile of the DQN training loop: compile + first chunk {one['compile_plus_first_chunk_s']:.1f} s (target 30 s)")
         if one and eight:
-            lines.append(f"- 8 seeds at once take {8 * one['env_steps_per_s'] / eight['env_steps_per_s']:.1f}x the time of one for the same steps per seed (target <= 4x)")
+            lines.append(
+                f"- 8 seeds at once take {8 * one['env_steps_per_s'] / eight['env_steps_per_s']:.1f}x the time of one for the same steps per seed (target <= 4x)"
+            )
     lj = _load("learning.json")
     lr = {r["config"]: r for r in (lj or {}).get("results", [])}.get("dqn_1v0")
     if lr:
-        lines.append(f"- DQN on 1v0: greedy goal rate {100 * lr['value']:.1f} % after {lr['env_steps_per_seed']:,} env steps in {lr['wall_s'] / 60:.1f} min wall (target >= 95 % in <= 3 min; from learning.json)")
+        lines.append(
+            f"- DQN on 1v0: greedy goal rate {100 * lr['value']:.1f} % after {lr['env_steps_per_seed']:,} env steps in {lr['wall_s'] / 60:.1f} min wall (target >= 95 % in <= 3 min; from learning.json)"
+        )
     lines.append("")
     text = "\n".join(lines)
     tmp = os.path.join(RESULTS, "SUMMARY.md.tmp")
@@ -202,8 +279,13 @@ def plot(quick):
             series.setdefault(f"physics {r['players']} players", []).append((r["batch"], r["world_steps_per_s"]["median"]))
     for k, pts in series.items():
         pts.sort()
-        ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="s" if k.startswith("physics") else "o",
-                linestyle="--" if k.startswith("physics") else ("-" if "2 devices" in k else ":"), label=k)
+        ax.plot(
+            [p[0] for p in pts],
+            [p[1] for p in pts],
+            marker="s" if k.startswith("physics") else "o",
+            linestyle="--" if k.startswith("physics") else ("-" if "2 devices" in k else ":"),
+            label=k,
+        )
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("batch size (games)")

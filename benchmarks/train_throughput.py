@@ -6,6 +6,7 @@ DQN and DDPG on 1v0 at 1 and 8 seeds (and the seeds-scaling curve of DQN), compi
 
 Results: benchmarks/results/train.json.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -17,8 +18,8 @@ import jax
 
 import jaxsoccer  # noqa: F401
 from benchmarks.common import machine_info, write_json
+from jaxsoccer.algos.config import load_config
 from jaxsoccer.algos.loop import make_train
-from jaxsoccer.config import load_config
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
@@ -30,7 +31,12 @@ VARIANTS = {
 
 
 def measure(variant, seeds, chunk_steps, reps):
-    sets = list(VARIANTS[variant]) + [f"train.seeds={seeds}", f"train.chunk_env_steps={chunk_steps}", f"train.total_env_steps={chunk_steps * (reps + 2)}", "algo.learning_starts=0"]
+    sets = list(VARIANTS[variant]) + [
+        f"train.seeds={seeds}",
+        f"train.chunk_env_steps={chunk_steps}",
+        f"train.total_env_steps={chunk_steps * (reps + 2)}",
+        "algo.learning_starts=0",
+    ]
     cfg = load_config(os.path.join(ROOT, "configs", "dqn_1v0.yaml"), sets)
     trainer = make_train(cfg)
     S = seeds
@@ -65,7 +71,12 @@ def measure(variant, seeds, chunk_steps, reps):
         env_steps_per_s=env_steps / med,
         updates_per_s=(updates / med) if updates else None,
     )
-    print(f"{variant:13s} seeds={S}  {row['env_steps_per_s']:10,.0f} env-steps/s" + (f"  {row['updates_per_s']:8,.0f} updates/s" if updates else "") + f"  (chunk {med:.2f} s; compile+first {first:.1f} s)", flush=True)
+    print(
+        f"{variant:13s} seeds={S}  {row['env_steps_per_s']:10,.0f} env-steps/s"
+        + (f"  {row['updates_per_s']:8,.0f} updates/s" if updates else "")
+        + f"  (chunk {med:.2f} s; compile+first {first:.1f} s)",
+        flush=True,
+    )
     return row
 
 

@@ -1,6 +1,6 @@
 # Seed 002's pixel set-up (DQN from 84x84 images, 1v0: one attacker, empty goal).
 # Target: greedy goal rate >= 0.80 (seed 002 reports 98.45 % with pixels) within this budget.
-# Observations: jaxsoccer.pixels, an 84x84 uint8 grayscale frame of the attacking half rendered in JAX
+# Observations: jaxsoccer.render.pixels, an 84x84 uint8 grayscale frame of the attacking half rendered in JAX
 # inside the step (an approximation of the paper's downsampled monitor screenshots); the learner
 # stacks the last 4 frames (seed 002), and the replay stores single uint8 frames and rebuilds the
 # stacks by index (about 14 KB per transition: obs + next_obs frames).

@@ -8,6 +8,7 @@ The loop is HFO's own, line for line; the only edits are the import (``jaxsoccer
 HFO server would otherwise get from its command line (``bin/HFO --offense-agents 1
 --defense-npcs 1 --trials 5``). Port, host and formations arguments are accepted and ignored.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -29,11 +30,9 @@ def main(argv: Optional[List[str]] = None) -> List[int]:
     if args.seed:
         random.seed(args.seed)
     # HFO: hfo_env = hfo.HFOEnvironment()
-    hfo_env = hfo.HFOEnvironment(args.scenario, seed=args.seed or 0, trials=args.trials,
-                                 frames_per_trial=args.frames_per_trial)
+    hfo_env = hfo.HFOEnvironment(args.scenario, seed=args.seed or 0, trials=args.trials, frames_per_trial=args.frames_per_trial)
     # Connect to the server with the specified feature set. See feature sets in hfo.py/hfo.hpp.
-    hfo_env.connectToServer(hfo.HIGH_LEVEL_FEATURE_SET, "bin/teams/base/config/formations-dt", args.port,
-                            "localhost", "base_left", False)
+    hfo_env.connectToServer(hfo.HIGH_LEVEL_FEATURE_SET, "bin/teams/base/config/formations-dt", args.port, "localhost", "base_left", False)
     statuses = []
     for episode in itertools.count():
         status = hfo.IN_GAME

@@ -22,6 +22,7 @@ each cycle the ball moves by its velocity, which then decays by ``ball_decay``, 
 
 Hence ``d = atan2(target - ball) - body`` and ``p = distance / (S_n * kick_power_rate * factor)``.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -48,21 +49,24 @@ def analytic(target, ball_rel, cycles: int, params: ph.PhysicsParams, body: floa
     decay = float(params.ball_decay)
     series = (1.0 - decay**cycles) / (1.0 - decay)
     v0 = dist / series
-    return {"power": v0 / (float(params.kick_power_rate) * factor), "direction": math.degrees(math.atan2(dy, dx) - body),
-            "factor": factor, "v0": v0, "series": series}
+    return {
+        "power": v0 / (float(params.kick_power_rate) * factor),
+        "direction": math.degrees(math.atan2(dy, dx) - body),
+        "factor": factor,
+        "v0": v0,
+        "series": series,
+    }
 
 
 def make_loss(target, ball_rel, cycles: int, params: ph.PhysicsParams):
     """``loss(power, direction) -> (squared miss distance, final ball position)``."""
     world = ph.new_world(1, params=params)
-    world = ph.place(world, jnp.asarray([PLAYER]), ball_pos=jnp.asarray([PLAYER[0] + ball_rel[0], PLAYER[1] + ball_rel[1]]),
-                     body=jnp.zeros((1,)))
+    world = ph.place(world, jnp.asarray([PLAYER]), ball_pos=jnp.asarray([PLAYER[0] + ball_rel[0], PLAYER[1] + ball_rel[1]]), body=jnp.zeros((1,)))
     target = jnp.asarray(target, world.pos.dtype)
     first = (jnp.arange(cycles) == 0)[:, None]  # (T, 1): kick in cycle 0, then no command
 
     def loss(power, direction):
-        cmd = ph.Commands.make(jnp.where(first, ph.KICK, ph.NONE), jnp.where(first, power, 0.0),
-                               jnp.where(first, direction, 0.0))
+        cmd = ph.Commands.make(jnp.where(first, ph.KICK, ph.NONE), jnp.where(first, power, 0.0), jnp.where(first, direction, 0.0))
         final, _ = ph.rollout(world, cmd, params, None, differentiable=True)  # key=None: no noise
         err = final.ball_pos - target
         return jnp.sum(err**2), final.ball_pos
@@ -70,8 +74,7 @@ def make_loss(target, ball_rel, cycles: int, params: ph.PhysicsParams):
     return loss
 
 
-def optimise(target, ball_rel, cycles: int = 10, steps: int = 60, lr: float = 15.0, init=(50.0, 0.0),
-             params: Optional[ph.PhysicsParams] = None):
+def optimise(target, ball_rel, cycles: int = 10, steps: int = 60, lr: float = 15.0, init=(50.0, 0.0), params: Optional[ph.PhysicsParams] = None):
     """Gradient descent on (power, direction); returns (power, direction, miss distance, loss history)."""
     params = ph.PhysicsParams() if params is None else params
     loss = make_loss(target, ball_rel, cycles, params)
@@ -82,6 +85,7 @@ def optimise(target, ball_rel, cycles: int = 10, steps: int = 60, lr: float = 15
         def body(x, _):
             v, g = grad(x)
             return x - lr * g, v
+
         return jax.lax.scan(body, x0, None, length=steps)
 
     x, history = run(jnp.asarray(init, jnp.float32))
@@ -92,8 +96,14 @@ def optimise(target, ball_rel, cycles: int = 10, steps: int = 60, lr: float = 15
 def main(argv: Optional[List[str]] = None) -> Dict[str, float]:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--target", type=float, nargs=2, default=(20.5, 4.0), metavar=("X", "Y"), help="target point (m)")
-    ap.add_argument("--ball-rel", type=float, nargs=2, default=(0.4, 0.3), metavar=("DX", "DY"),
-                    help="ball position relative to the player (m), inside the 1.085 m kickable area")
+    ap.add_argument(
+        "--ball-rel",
+        type=float,
+        nargs=2,
+        default=(0.4, 0.3),
+        metavar=("DX", "DY"),
+        help="ball position relative to the player (m), inside the 1.085 m kickable area",
+    )
     ap.add_argument("--cycles", type=int, default=10)
     ap.add_argument("--steps", type=int, default=60, help="gradient-descent steps")
     ap.add_argument("--lr", type=float, default=15.0)
@@ -105,17 +115,27 @@ def main(argv: Optional[List[str]] = None) -> Dict[str, float]:
     if exact["power"] > float(params.maxpower):
         ap.error(f"the target needs power {exact['power']:.1f} > maxpower {float(params.maxpower):g}; bring it closer")
     power, direction, miss, hist = optimise(args.target, args.ball_rel, args.cycles, args.steps, args.lr)
-    print(f"ball at {PLAYER[0] + args.ball_rel[0]:.2f}, {PLAYER[1] + args.ball_rel[1]:.2f}; target {args.target[0]:g}, "
-          f"{args.target[1]:g}; {args.cycles} cycles; kick factor {exact['factor']:.5f}, "
-          f"series (1 - {float(params.ball_decay):g}^{args.cycles}) / (1 - {float(params.ball_decay):g}) = {exact['series']:.5f}")
-    print(f"gradient descent ({args.steps} steps, loss {float(hist[0]):.3g} -> {float(hist[-1]):.3g} m^2): "
-          f"power {power:.4f}, direction {direction:.4f} deg, miss {miss * 1000:.4f} mm")
-    print(f"analytic:                                           power {exact['power']:.4f}, "
-          f"direction {exact['direction']:.4f} deg")
+    print(
+        f"ball at {PLAYER[0] + args.ball_rel[0]:.2f}, {PLAYER[1] + args.ball_rel[1]:.2f}; target {args.target[0]:g}, "
+        f"{args.target[1]:g}; {args.cycles} cycles; kick factor {exact['factor']:.5f}, "
+        f"series (1 - {float(params.ball_decay):g}^{args.cycles}) / (1 - {float(params.ball_decay):g}) = {exact['series']:.5f}"
+    )
+    print(
+        f"gradient descent ({args.steps} steps, loss {float(hist[0]):.3g} -> {float(hist[-1]):.3g} m^2): "
+        f"power {power:.4f}, direction {direction:.4f} deg, miss {miss * 1000:.4f} mm"
+    )
+    print(f"analytic:                                           power {exact['power']:.4f}, direction {exact['direction']:.4f} deg")
     err_p, err_d = power - exact["power"], direction - exact["direction"]
     print(f"error: power {err_p:+.2e} ({abs(err_p) / exact['power']:.2e} relative), direction {err_d:+.2e} deg")
-    return {"power": power, "direction": direction, "miss": miss, "analytic_power": exact["power"],
-            "analytic_direction": exact["direction"], "power_error": err_p, "direction_error": err_d}
+    return {
+        "power": power,
+        "direction": direction,
+        "miss": miss,
+        "analytic_power": exact["power"],
+        "analytic_direction": exact["direction"],
+        "power_error": err_p,
+        "direction_error": err_d,
+    }
 
 
 if __name__ == "__main__":

@@ -13,6 +13,7 @@ action uniformly (the env's action mask, seed 004's). Both run through the same 
 the random one. ``env.step`` resets a finished trial in the same step, so one scan of ``--steps``
 cycles plays several episodes per game; the goal rate is goals / episodes that ended.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -24,11 +25,11 @@ import jax
 import jax.numpy as jnp
 
 import jaxsoccer
-from jaxsoccer.algos.loop import compiler_options
-from jaxsoccer.state import GOAL
+from jaxsoccer.game.state import GOAL
+from jaxsoccer.util.xla import compiler_options
 
 KICKABLE, GOAL_DIST = 5, 6  # high-level features: +1 when kickable; goal-centre distance Dn
-MAX_DIST = 85.90838  # Dn(d) = 2 d / MAX_DIST - 1 (jaxsoccer.features)
+MAX_DIST = 85.90838  # Dn(d) = 2 d / MAX_DIST - 1 (jaxsoccer.game.features)
 
 
 def make_rollout(env, params, games: int, steps: int, shoot_range: float = 12.0):
@@ -90,8 +91,10 @@ def main(argv: Optional[List[str]] = None) -> Dict[str, float]:
         dt = time.time() - t
         rate = goals / episodes if episodes else 0.0
         mean_len = lengths / episodes if episodes else float("nan")
-        print(f"{name:>12}: goal rate {rate:.3f} ({goals}/{episodes} episodes, mean length {mean_len:.0f} cycles; "
-              f"{args.games * args.steps / dt:,.0f} env steps/s)")
+        print(
+            f"{name:>12}: goal rate {rate:.3f} ({goals}/{episodes} episodes, mean length {mean_len:.0f} cycles; "
+            f"{args.games * args.steps / dt:,.0f} env steps/s)"
+        )
         out[name] = rate
         out[f"{name}_episodes"] = episodes
     return out

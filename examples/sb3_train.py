@@ -12,6 +12,7 @@ an illegal choice (e.g. Shoot without the ball) simply does nothing that cycle, 
 
 Without stable_baselines3 installed the script prints how to install it and exits with status 1.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -32,19 +33,33 @@ def main(argv: Optional[List[str]] = None) -> Optional[Dict[str, float]]:
     try:
         from stable_baselines3 import DQN
     except ImportError:
-        print("examples/sb3_train.py needs Stable-Baselines3, which is not installed: "
-              "pip install 'jaxsoccer[sb3]'  (or: pip install stable-baselines3)", file=sys.stderr)
+        print(
+            "examples/sb3_train.py needs Stable-Baselines3, which is not installed: pip install 'jaxsoccer[sb3]'  (or: pip install stable-baselines3)",
+            file=sys.stderr,
+        )
         return None
 
     import gymnasium as gym
 
     import jaxsoccer  # noqa: F401  (registers the jaxsoccer/HFO-* ids)
-    from jaxsoccer.state import GOAL
+    from jaxsoccer.game.state import GOAL
 
     env = gym.make(args.env_id, frames_per_trial=args.frames_per_trial)
-    model = DQN("MlpPolicy", env, learning_rate=1e-3, buffer_size=50_000, learning_starts=args.learning_starts,
-                batch_size=64, gamma=0.99, train_freq=4, target_update_interval=1000, exploration_fraction=0.3,
-                exploration_final_eps=0.05, seed=args.seed, verbose=0)
+    model = DQN(
+        "MlpPolicy",
+        env,
+        learning_rate=1e-3,
+        buffer_size=50_000,
+        learning_starts=args.learning_starts,
+        batch_size=64,
+        gamma=0.99,
+        train_freq=4,
+        target_update_interval=1000,
+        exploration_fraction=0.3,
+        exploration_final_eps=0.05,
+        seed=args.seed,
+        verbose=0,
+    )
     model.learn(total_timesteps=args.timesteps)
     if args.save:
         model.save(args.save)
@@ -59,8 +74,10 @@ def main(argv: Optional[List[str]] = None) -> Optional[Dict[str, float]]:
         goals += int(info["status"] == GOAL)
         lengths.append(n)
     rate = goals / max(args.eval_episodes, 1)
-    print(f"SB3 DQN on {args.env_id}, {args.timesteps} steps: greedy goal rate {rate:.3f} "
-          f"({goals}/{args.eval_episodes} episodes, mean length {sum(lengths) / max(len(lengths), 1):.0f} cycles)")
+    print(
+        f"SB3 DQN on {args.env_id}, {args.timesteps} steps: greedy goal rate {rate:.3f} "
+        f"({goals}/{args.eval_episodes} episodes, mean length {sum(lengths) / max(len(lengths), 1):.0f} cycles)"
+    )
     return {"goal_rate": rate, "episodes": args.eval_episodes}
 
 

@@ -1,17 +1,19 @@
 """jaxsoccer: RoboCup 2D / Half Field Offense (HFO) in JAX.
 
-    import jaxsoccer
-    env, params = jaxsoccer.make("1v1")
-    obs, state = env.reset(key, params)
-    obs, state, reward, terminated, truncated, info = env.step(key, state, action, params)
+import jaxsoccer
+env, params = jaxsoccer.make("1v1")
+obs, state = env.reset(key, params)
+obs, state, reward, terminated, truncated, info = env.step(key, state, action, params)
 """
+
 __version__ = "0.1.0"
 
-from jaxsoccer.parallel import configure_host_devices as _configure_host_devices
+from jaxsoccer.util.parallel import configure_host_devices as _configure_host_devices
 
-_configure_host_devices()  # one JAX CPU device per core (see jaxsoccer.parallel; JAXSOCCER_CPU_DEVICES=1 opts out)
+_configure_host_devices()  # one JAX CPU device per core (see jaxsoccer.util.parallel; JAXSOCCER_CPU_DEVICES=1 opts out)
 
-from jaxsoccer.params import EnvConfig, EnvParams  # noqa: E402
+from jaxsoccer.algos import probe_envs as _probe_envs  # noqa: E402,F401  (registers the probe/* MDPs)
+from jaxsoccer.game.params import EnvConfig, EnvParams  # noqa: E402
 from jaxsoccer.registry import make, register, registered  # noqa: E402
 
 try:  # gymnasium ids jaxsoccer/HFO-<scenario>-v0

@@ -3,10 +3,10 @@ then the throughput of the same physics on a batch of worlds.
 
     python -m jaxsoccer.demo [--worlds 4096] [--cycles 200]
 """
+
 from __future__ import annotations
 
 import argparse
-import math
 import time
 
 import jax
@@ -31,7 +31,9 @@ def main(argv=None):
         c = ph.Commands.make([ph.KICK], 100.0, -5.0) if near else ph.Commands.make([ph.DASH], 100.0, 0.0)
         name = "kick 100 -5" if near else "dash 100"
         w = step(w, c)
-        print(f"{t + 1:5d}  {name:13s}  ({float(w.pos[0, 0]):7.3f}, {float(w.pos[0, 1]):6.3f})   ({float(w.ball_pos[0]):7.3f}, {float(w.ball_pos[1]):6.3f})   {float(jnp.linalg.norm(w.ball_vel)):.3f}")
+        print(
+            f"{t + 1:5d}  {name:13s}  ({float(w.pos[0, 0]):7.3f}, {float(w.pos[0, 1]):6.3f})   ({float(w.ball_pos[0]):7.3f}, {float(w.ball_pos[1]):6.3f})   {float(jnp.linalg.norm(w.ball_vel)):.3f}"
+        )
     # throughput: a batch of 1 ball + 4 players with random dash/turn/kick commands and full noise
     B, T, P = a.worlds, a.cycles, 4
     params = ph.PhysicsParams()
@@ -59,8 +61,10 @@ def main(argv=None):
     t0 = time.perf_counter()
     jax.block_until_ready(f(jax.random.PRNGKey(2)))
     dt = time.perf_counter() - t0
-    print(f"\nthroughput: {B * T / dt:,.0f} world-steps/s ({B} worlds x {T} cycles of 1 ball + {P} players with noise, "
-          f"{dt:.2f} s; compile {tc:.1f} s; {jax.devices()[0].platform}, {jax.device_count()} device(s))")
+    print(
+        f"\nthroughput: {B * T / dt:,.0f} world-steps/s ({B} worlds x {T} cycles of 1 ball + {P} players with noise, "
+        f"{dt:.2f} s; compile {tc:.1f} s; {jax.devices()[0].platform}, {jax.device_count()} device(s))"
+    )
 
 
 if __name__ == "__main__":

@@ -29,19 +29,21 @@ action (the frame skip of Atari DQN): the step then ends early at the end of a t
 (and each of ``reward_terms``) is the sum over the cycles played, and everything else is as after
 the last cycle played.
 """
-from __future__ import annotations
 
-import functools
+from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
-import numpy as np
 
-from jaxsoccer import actions as act
 from jaxsoccer import physics as ph
-from jaxsoccer import referee, rewards, spaces
-from jaxsoccer.params import EnvConfig, EnvParams
-from jaxsoccer.state import GOAL, IN_GAME, OUT_OF_TIME, EnvState
+from jaxsoccer.game import actions as act
+from jaxsoccer.game import features, referee, rewards, spaces
+from jaxsoccer.game import scripted as npc
+from jaxsoccer.game.params import EnvConfig, EnvParams
+from jaxsoccer.game.state import IN_GAME, OUT_OF_TIME, EnvState
+from jaxsoccer.render import pixels
+from jaxsoccer.sim.fastrng import uniforms
+from jaxsoccer.sim.sparse import sparse_cond
 
 
 class SoccerEnv:
@@ -63,7 +65,9 @@ class SoccerEnv:
         envk = {k: v for k, v in overrides.items() if k in env_fields}
         bad = set(overrides) - phys_fields - env_fields
         if bad:
-            raise ValueError(f"unknown parameter(s) {', '.join(sorted(bad))}; EnvParams fields: {', '.join(sorted(env_fields - {'physics'}))}; or any PhysicsParams field")
+            raise ValueError(
+                f"unknown parameter(s) {', '.join(sorted(bad))}; EnvParams fields: {', '.join(sorted(env_fields - {'physics'}))}; or any PhysicsParams field"
+            )
         p = envk.pop("physics", None) or ph.PhysicsParams()
         p = p.replace(**phys)
         if self.cfg.deterministic:
@@ -72,11 +76,8 @@ class SoccerEnv:
 
     # ------------------------------------------------------------------------------ spaces
     def observation_space(self, params=None):
-        from jaxsoccer import features
 
         if self.cfg.obs == "pixels":
-            from jaxsoccer import pixels
-
             return pixels.observation_space(self.cfg, self.layout)
         lo, hi = features.feature_bounds(self.cfg, self.layout)  # (A, dim) each
         return spaces.Box(lo, hi, lo.shape)
@@ -89,33 +90,32 @@ class SoccerEnv:
         return self.action_spec.names()
 
     # -------------------------------------------------------------------------------- core
-    def observe(self, state: EnvState):
-        """(A, dim) observations of the controlled agents in ``state``."""
+    def observe(self, state: EnvState, params: EnvParams = None):
+        """(A, dim) observations of the controlled agents in ``state`` (``params``: the kickable
+        tests of the features follow its physics; default HFO's)."""
         if self.cfg.obs == "pixels":
-            from jaxsoccer import pixels
-
             return pixels.observe(state, self.cfg, self.layout)
-        from jaxsoccer import features
 
-        return features.observe(state, self.cfg, self.layout)
+        return features.observe(state, self.cfg, self.layout, None if params is None else params.physics)
 
-    def action_mask(self, state: EnvState):
-        return act.action_mask(self.action_spec, state.world, self.layout)
+    def action_mask(self, state: EnvState, params: EnvParams = None):
+        """(A, n) legal actions in ``state`` (``params`` as for :meth:`observe`)."""
+        return act.action_mask(self.action_spec, state.world, self.layout, None if params is None else params.physics)
 
     def reset(self, key, params: EnvParams):
         """A new game: fresh world, first trial spawned; returns (obs, state)."""
         state = referee.new_state(key, params, self.layout)
-        state = self._trial_start_memory(state)
-        return self.observe(state), state
+        state = self._trial_start_memory(state, params)
+        return self.observe(state, params), state
 
-    def reset_to(self, state: EnvState):
+    def reset_to(self, state: EnvState, params: EnvParams = None):
         """Restart from a given state (e.g. a saved or hand-built one): (obs, state)."""
-        return self.observe(state), state
+        return self.observe(state, params), state
 
-    def _trial_start_memory(self, state):
+    def _trial_start_memory(self, state, params: EnvParams):
         lay = self.layout
         sides = [lay.side[s] for s in lay.agent_slots]
-        mem = rewards.memory_from(state.world, lay.agent_slots, sides, first_step=True)
+        mem = rewards.memory_from(state.world, lay.agent_slots, sides, first_step=True, physics=params.physics)
         ok = jnp.full((self.num_agents,), self.cfg.faithful_first_trial_last_action, bool) & (state.trials <= 1)
         return state.replace(reward_mem=mem, last_action_ok=ok)
 
@@ -134,8 +134,7 @@ class SoccerEnv:
             nxt = self._cycle(k, st, action, params)
             keep = lambda old, new: jax.tree.map(lambda a, b: jnp.where(ended, a, b), old, new)
             info2 = dict(keep(info, nxt[5]))
-            info2["reward_terms"] = jax.tree.map(lambda a, b: a + jnp.where(ended, 0.0, b).astype(a.dtype),
-                                                 info["reward_terms"], nxt[5]["reward_terms"])
+            info2["reward_terms"] = jax.tree.map(lambda a, b: a + jnp.where(ended, 0.0, b).astype(a.dtype), info["reward_terms"], nxt[5]["reward_terms"])
             rew2 = rew + jnp.where(ended, 0.0, nxt[2]).astype(rew.dtype)
             obs2, st2, term2, trunc2 = keep((obs, st, term, trunc), (nxt[0], nxt[1], nxt[3], nxt[4]))
             return (obs2, st2, rew2, term2, trunc2, info2), None
@@ -149,34 +148,31 @@ class SoccerEnv:
         k_npc, k_act, k_phys = jax.random.split(key, 3)
         lay = self.layout
         cmd_a, ok = act.agent_commands(self.action_spec, state, action, params, lay, k_act, dense=self.cfg.differentiable)
-        from jaxsoccer import npc
 
         cmd_n, npc_mem = npc.npc_commands(state, params, lay, self.cfg.offense_team, self.cfg.defense_team, k_npc, dense=self.cfg.differentiable)
         is_agent = jnp.asarray(lay.is_agent)
         cmd = jax.tree.map(lambda a, n: jnp.where(is_agent, a, n), cmd_a, cmd_n)
         if self.cfg.rng == "fast":
-            from jaxsoccer.fastrng import uniforms
-
             u = uniforms(k_phys, (lay.num_players + 1, ph.N_DRAWS), state.world.pos.dtype)
             world = ph.step(state.world, cmd, params.physics, uniforms=u, collision_iters=self.cfg.collision_iters, differentiable=self.cfg.differentiable)
         else:
             world = ph.step(state.world, cmd, params.physics, k_phys, collision_iters=self.cfg.collision_iters, differentiable=self.cfg.differentiable)
         status, new = referee.analyse(state, world, params, lay)
         sides = [lay.side[s] for s in lay.agent_slots]
-        terms, mem = rewards.compute(self.cfg.reward, state.reward_mem, world, status, lay.agent_slots, sides)
+        terms, mem = rewards.compute(self.cfg.reward, state.reward_mem, world, status, lay.agent_slots, sides, physics=params.physics)
         new = new.replace(reward_mem=mem, last_action_ok=ok, npc_memory=npc_mem)
         reward = sum(terms.values()) if terms else jnp.zeros((self.num_agents,), jnp.float32)
         terminated = (status != IN_GAME) & (status != OUT_OF_TIME)
         truncated = status == OUT_OF_TIME
-        obs = self.observe(new)
-        info = self._info(new, status, obs, terms, ok)
+        obs = self.observe(new, params)
+        info = self._info(new, status, obs, terms, ok, params)
         return obs, new, reward, terminated, truncated, info
 
-    def _info(self, state, status, final_obs, terms, ok):
+    def _info(self, state, status, final_obs, terms, ok, params):
         lay = self.layout
         slots = jnp.asarray(lay.agent_slots, jnp.int32)
         st = state.stats
-        mask = self.action_mask(state)
+        mask = self.action_mask(state, params)
         side = jnp.asarray(lay.side)
         return {
             "status": status,
@@ -200,7 +196,6 @@ class SoccerEnv:
         """One cycle with same-step autoreset (see the module docstring). Under ``vmap`` only the
         games whose trial ended spawn a new one (``sparse_cond``), with the same result as
         computing the reset everywhere and selecting."""
-        from jaxsoccer.sparse import sparse_cond
 
         k_step, k_reset = jax.random.split(key)
         obs, new, reward, terminated, truncated, info = self.step_env(k_step, state, action, params)
@@ -208,8 +203,8 @@ class SoccerEnv:
 
         def reset_branch(x):
             k, st, _, _, prm = x
-            fresh = self._trial_start_memory(referee.start_trial(k, st, prm, self.layout))
-            return fresh, self.observe(fresh), self.action_mask(fresh)
+            fresh = self._trial_start_memory(referee.start_trial(k, st, prm, self.layout), prm)
+            return fresh, self.observe(fresh, prm), self.action_mask(fresh, prm)
 
         def keep(x):
             _, st, o, m, _ = x

@@ -8,6 +8,7 @@ goals / passes / assists, per-seed goal rates, and for defense scenarios
 ``defense_success_rate`` (= 1 - goal rate) with its interval. Targets apply to the point
 estimate ``goal_rate``.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -21,10 +22,11 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxsoccer import checkpoint
-from jaxsoccer import config as C
 from jaxsoccer.algos import common
+from jaxsoccer.algos import config as C
 from jaxsoccer.algos.loop import Trainer, make_train
+from jaxsoccer.util import checkpoint
+from jaxsoccer.util.stats import wilson_interval
 
 EVAL_KEY_OFFSET = 1_000_003  # evaluation keys never coincide with training keys
 
@@ -37,6 +39,7 @@ def seed_keys(seed: int, seeds: int, points: int, offset: int = 0):
 
 def zeros_like_shapes(tree):
     """Concrete zeros for a tree of ``ShapeDtypeStruct`` (a template for checkpoint loading)."""
+
     def z(s):
         if jax.dtypes.issubdtype(s.dtype, jax.dtypes.prng_key):
             return jax.random.wrap_key_data(jnp.zeros(s.shape + (2,), jnp.uint32))
@@ -50,13 +53,11 @@ def policy_template(trainer: Trainer, points: int, seeds: int):
     _, hp = trainer.grid()
     keys = seed_keys(0, seeds, points)
     init = jax.vmap(jax.vmap(trainer.init, (0, None, None)), (0, 0, None))
-    shapes = jax.eval_shape(lambda k, h, e: jax.vmap(jax.vmap(trainer.policy_params))(init(k, h, e)),
-                            keys, hp, trainer.env_params)
+    shapes = jax.eval_shape(lambda k, h, e: jax.vmap(jax.vmap(trainer.policy_params))(init(k, h, e)), keys, hp, trainer.env_params)
     return zeros_like_shapes(shapes)
 
 
-def evaluate_policy(trainer: Trainer, policy, episodes: int, seed: int, points: List[Dict] = None,
-                    epsilon: Optional[float] = None) -> Dict:
+def evaluate_policy(trainer: Trainer, policy, episodes: int, seed: int, points: List[Dict] = None, epsilon: Optional[float] = None) -> Dict:
     """Run the evaluation (greedy, or epsilon-greedy: ``epsilon``, default ``train.eval_epsilon``)
     and build the report (one per grid point under ``"sweep"``)."""
     cfg = trainer.cfg
@@ -69,8 +70,7 @@ def evaluate_policy(trainer: Trainer, policy, episodes: int, seed: int, points: 
     f = trainer.batched("evaluate", num_envs=per_seed, max_steps=cfg.train.eval_max_steps, epsilon=eps)
     out = jax.device_get(f(policy, seed_keys(seed, n_seeds, n_points, EVAL_KEY_OFFSET), trainer.env_params))
     points = points if points is not None else [{}] * n_points
-    reports = [dict(_report(cfg, {k: np.asarray(v)[p] for k, v in out.items()}, points[p], trainer),
-                    eval_epsilon=eps) for p in range(n_points)]
+    reports = [dict(_report(cfg, {k: np.asarray(v)[p] for k, v in out.items()}, points[p], trainer), eval_epsilon=eps) for p in range(n_points)]
     if n_points == 1:
         return reports[0]
     return {"sweep": reports}
@@ -81,9 +81,8 @@ def _report(cfg: C.Config, o: Dict[str, np.ndarray], point: Dict, trainer: Train
     n = int(fin.sum())
     status = o["status"][fin]
     goals = int((status == common.GOAL).sum())
-    lo, hi = common.wilson_interval(goals, n)
-    per_seed = [float(((o["status"][s] == common.GOAL) & fin[s]).sum() / max(1, fin[s].sum()))
-                for s in range(fin.shape[0])]
+    lo, hi = wilson_interval(goals, n)
+    per_seed = [float(((o["status"][s] == common.GOAL) & fin[s]).sum() / max(1, fin[s].sum())) for s in range(fin.shape[0])]
     rep = {
         "scenario": cfg.env.scenario,
         "algo": cfg.algo.name,
@@ -118,8 +117,7 @@ def load_run(run_dir: str):
     meta_path = os.path.join(run_dir, "policy.json")
     params_path = os.path.join(run_dir, "policy.msgpack")
     if not os.path.isfile(meta_path) or not os.path.isfile(params_path):
-        raise ValueError(f"{run_dir} holds no saved policy (policy.json and policy.msgpack); "
-                         f"was the training run completed?")
+        raise ValueError(f"{run_dir} holds no saved policy (policy.json and policy.msgpack); was the training run completed?")
     try:
         with open(meta_path, "r", encoding="utf-8") as fh:
             meta = json.load(fh)
@@ -140,8 +138,7 @@ def summary_line(report: Dict) -> str:
     reps = report["sweep"] if "sweep" in report else [report]
     parts = []
     for r in reps:
-        s = f"goal_rate {r['goal_rate']:.4f} (95% CI {r['goal_rate_ci95'][0]:.4f}-{r['goal_rate_ci95'][1]:.4f}) " \
-            f"over {r['episodes']} episodes"
+        s = f"goal_rate {r['goal_rate']:.4f} (95% CI {r['goal_rate_ci95'][0]:.4f}-{r['goal_rate_ci95'][1]:.4f}) over {r['episodes']} episodes"
         if "defense_success_rate" in r:
             s += f"; defense_success_rate {r['defense_success_rate']:.4f}"
         if r.get("eval_epsilon"):
@@ -156,8 +153,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m jaxsoccer.evaluate", description=__doc__.split("\n")[0])
     ap.add_argument("--run", required=True, help="a folder written by python -m jaxsoccer.train")
     ap.add_argument("--episodes", type=int, default=None, help="episodes (default: the run's eval_episodes)")
-    ap.add_argument("--epsilon", type=float, default=None,
-                    help="epsilon-greedy evaluation, in [0, 1] (default: the run's train.eval_epsilon; 0 = greedy)")
+    ap.add_argument("--epsilon", type=float, default=None, help="epsilon-greedy evaluation, in [0, 1] (default: the run's train.eval_epsilon; 0 = greedy)")
     ap.add_argument("--seed", type=int, default=None, help="evaluation seed (default: the run's train.seed)")
     ap.add_argument("--output", default=None, help="report path (default: RUN/eval.json)")
     args = ap.parse_args(argv)

@@ -1,13 +1,22 @@
 """The name -> environment registry behind ``jaxsoccer.make`` and ``jaxsoccer.register``.
 
-A factory takes keyword overrides and returns ``(env, env_params)``. Scenario modules register their
-names on import; users add their own with ``register(name, factory)``.
+A factory takes keyword overrides and returns ``(env, env_params)``. The built-in scenarios of
+:mod:`jaxsoccer.game.scenarios` are registered when this module is imported; other modules (the
+learners' probe MDPs in :mod:`jaxsoccer.algos.probe_envs`) and users add theirs with
+``register(name, factory)``.
 """
+
 from __future__ import annotations
 
+import dataclasses
 from typing import Callable, Dict
 
+from jaxsoccer.env import SoccerEnv
+from jaxsoccer.game.params import EnvConfig
+from jaxsoccer.game.scenarios import SCENARIOS
+
 _REGISTRY: Dict[str, Callable] = {}
+_CFG_FIELDS = {f.name for f in dataclasses.fields(EnvConfig)}
 
 
 def register(name: str, factory: Callable, *, overwrite: bool = False) -> None:
@@ -21,37 +30,39 @@ def register(name: str, factory: Callable, *, overwrite: bool = False) -> None:
 
 def registered() -> list:
     """Sorted list of the registered names."""
-    _load_builtin()
     return sorted(_REGISTRY)
 
 
+def make_from_config(cfg: EnvConfig, **param_overrides):
+    """``(env, params)`` for an ``EnvConfig``; keyword overrides of EnvParams / PhysicsParams fields."""
+    env = SoccerEnv(cfg)
+    return env, env.default_params(**param_overrides)
+
+
+def scenario_factory(base: EnvConfig, **param_defaults):
+    """A registry factory for ``base``: overrides of ``EnvConfig`` fields replace the config's, the
+    others are parameter overrides on top of ``param_defaults``."""
+
+    def factory(**overrides):
+        cfg_over = {k: v for k, v in overrides.items() if k in _CFG_FIELDS}
+        par_over = {k: v for k, v in overrides.items() if k not in _CFG_FIELDS}
+        merged = dict(param_defaults)
+        merged.update(par_over)
+        return make_from_config(dataclasses.replace(base, **cfg_over), **merged)
+
+    return factory
+
+
 def make(name_or_config, **overrides):
-    """``(env, params)`` for a registered name, or for an environment config object."""
-    _load_builtin()
+    """``(env, params)`` for a registered name, or for an ``EnvConfig``."""
     if isinstance(name_or_config, str):
         if name_or_config not in _REGISTRY:
             raise ValueError(f"unknown scenario {name_or_config!r}; registered: {', '.join(sorted(_REGISTRY))}")
         return _REGISTRY[name_or_config](**overrides)
-    maker = getattr(name_or_config, "make_env", None)
-    if maker is None:
-        raise ValueError(f"make() takes a scenario name or an EnvConfig, got {type(name_or_config).__name__}")
-    return maker(**overrides)
+    if isinstance(name_or_config, EnvConfig):
+        return make_from_config(name_or_config, **overrides)
+    raise ValueError(f"make() takes a scenario name or an EnvConfig, got {type(name_or_config).__name__}")
 
 
-_LOADED = False
-
-
-def _load_builtin():
-    """Import the modules that register the built-in scenarios (once)."""
-    global _LOADED
-    if _LOADED:
-        return
-    _LOADED = True
-    import importlib
-
-    for mod in ("jaxsoccer.scenarios", "jaxsoccer.algos.probe_envs"):
-        try:
-            importlib.import_module(mod)
-        except ModuleNotFoundError as e:  # module not written yet in this build
-            if e.name != mod:
-                raise
+for _name, (_cfg, _defaults) in SCENARIOS.items():
+    register(_name, scenario_factory(_cfg, **_defaults), overwrite=True)

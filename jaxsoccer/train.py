@@ -22,6 +22,7 @@ its checkpoint; the config must match, except budget/evaluation/checkpoint setti
 ``--force`` (replace this tool's files in it). A resumed run gives bit-identical results to an
 uninterrupted one.
 """
+
 from __future__ import annotations
 
 import argparse
@@ -36,17 +37,16 @@ from typing import Dict, List, Optional
 
 import jax
 import numpy as np
+from tqdm import tqdm
 
-from jaxsoccer import checkpoint
-from jaxsoccer import config as C
+from jaxsoccer.algos import config as C
 from jaxsoccer.algos.loop import Trainer, make_train  # noqa: F401  (re-exported: jaxsoccer.train.make_train)
 from jaxsoccer.evaluate import evaluate_policy, seed_keys, summary_line, write_report, zeros_like_shapes
+from jaxsoccer.util import checkpoint
 
-RUN_FILES = ("config.yaml", "metrics.csv", "checkpoints", "policy.msgpack", "policy.json", "eval.json",
-             "learning_curve.png", "run.json", "tensorboard")
+RUN_FILES = ("config.yaml", "metrics.csv", "checkpoints", "policy.msgpack", "policy.json", "eval.json", "learning_curve.png", "run.json", "tensorboard")
 # keys that may differ between a checkpointed run and its resumption
-RESUMABLE_CHANGES = ("train.total_env_steps", "train.eval_episodes", "train.eval_max_steps", "train.eval_epsilon",
-                     "train.checkpoint_every")
+RESUMABLE_CHANGES = ("train.total_env_steps", "train.eval_episodes", "train.eval_max_steps", "train.eval_epsilon", "train.checkpoint_every")
 
 
 class RunDirError(ValueError):
@@ -87,8 +87,9 @@ def prepare_out_dir(out: str, cfg: C.Config, resume: bool, force: bool) -> bool:
             raise RunDirError(f"cannot resume {out}: its config.yaml is unusable ({e})") from None
         diff = [k for k in _config_diff(old, cfg) if k not in RESUMABLE_CHANGES]
         if diff:
-            raise RunDirError(f"cannot resume {out}: its config differs in {', '.join(diff)} "
-                              f"(only {', '.join(RESUMABLE_CHANGES)} may change); use --force or another --out")
+            raise RunDirError(
+                f"cannot resume {out}: its config differs in {', '.join(diff)} (only {', '.join(RESUMABLE_CHANGES)} may change); use --force or another --out"
+            )
         return True
     if entries and not force:
         what = "a different run" if os.path.isfile(os.path.join(out, "config.yaml")) else "files"
@@ -97,8 +98,9 @@ def prepare_out_dir(out: str, cfg: C.Config, resume: bool, force: bool) -> bool:
                 what = "a run of the same config"
         except C.ConfigError:
             pass
-        raise RunDirError(f"output folder {out} is not empty (it holds {what}); pass --resume to continue "
-                          f"its checkpoint, --force to overwrite it, or choose another --out")
+        raise RunDirError(
+            f"output folder {out} is not empty (it holds {what}); pass --resume to continue its checkpoint, --force to overwrite it, or choose another --out"
+        )
     if force:
         for name in RUN_FILES:
             p = os.path.join(out, name)
@@ -158,7 +160,7 @@ def _num(v: str):
 
 def plot_learning_curve(path: str, rows: List[Dict], points: List[Dict], title: str) -> None:
     """Goal rate and episode return against env steps (mean over seeds, min-max band)."""
-    import matplotlib
+    import matplotlib  # lazy: pyplot needs its Agg backend chosen first, and only this function plots
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -182,7 +184,7 @@ def plot_learning_curve(path: str, rows: List[Dict], points: List[Dict], title: 
                 with warnings.catch_warnings():
                     warnings.simplefilter("ignore", RuntimeWarning)
                     mean, lo, hi = np.nanmean(grid, 0), np.nanmin(grid, 0), np.nanmax(grid, 0)
-            line, = ax.plot(steps, mean, label=label)
+            (line,) = ax.plot(steps, mean, label=label)
             if len(seeds) > 1:
                 ax.fill_between(steps, lo, hi, alpha=0.2, color=line.get_color())
             ax.set_xlabel("env steps per seed")
@@ -220,12 +222,10 @@ class _TensorBoard:
         for r in rows:
             key = (int(r["point"]), int(r["seed"]))
             if key not in self.writers:  # purge_step drops events a resumed run rewrites
-                self.writers[key] = self.cls(os.path.join(self.folder, f"p{key[0]}_s{key[1]}"),
-                                             purge_step=self.purge_step)
+                self.writers[key] = self.cls(os.path.join(self.folder, f"p{key[0]}_s{key[1]}"), purge_step=self.purge_step)
             w, step = self.writers[key], int(r["env_steps"])
             for k, v in r.items():
-                if k not in self.SKIP and not k.startswith("hp:") and isinstance(v, (int, float)) \
-                        and not isinstance(v, bool) and np.isfinite(v):
+                if k not in self.SKIP and not k.startswith("hp:") and isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v):
                     w.add_scalar(k, float(v), step)
             w.flush()
 
@@ -254,11 +254,8 @@ def _previous_wall_time(out: str) -> float:
     return float(info.get("wall_time_s", 0.0)) if info.get("status") == "complete" else 0.0
 
 
-def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool = True,
-                 log=lambda s: print(s, file=sys.stderr)) -> Dict:
+def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool = True, log=lambda s: print(s, file=sys.stderr)) -> Dict:
     """Train ``cfg`` into folder ``out`` (prepared by :func:`prepare_out_dir`); returns the eval report."""
-    from tqdm import tqdm
-
     t_start = time.time()
     trainer = make_train(cfg)
     points, hp = trainer.grid()
@@ -270,9 +267,16 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
     checkpoint.atomic_write_text(os.path.join(out, "config.yaml"), C.dump_yaml(cfg))
 
     def status(state, **kw):
-        info = {"status": state, "scenario": cfg.env.scenario, "algo": cfg.algo.name, "seeds": n_seeds,
-                "grid_points": points, "num_chunks": trainer.num_chunks, "chunk_env_steps": trainer.chunk_env_steps,
-                "total_env_steps_per_seed": trainer.total_env_steps}
+        info = {
+            "status": state,
+            "scenario": cfg.env.scenario,
+            "algo": cfg.algo.name,
+            "seeds": n_seeds,
+            "grid_points": points,
+            "num_chunks": trainer.num_chunks,
+            "chunk_env_steps": trainer.chunk_env_steps,
+            "total_env_steps_per_seed": trainer.total_env_steps,
+        }
         info.update(kw)
         checkpoint.atomic_write_text(os.path.join(out, "run.json"), json.dumps(info, indent=2) + "\n")
 
@@ -293,8 +297,15 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
     status("running", chunk=start, wall_time_total_s=round(prior_s, 2))
     tb = _TensorBoard(os.path.join(out, "tensorboard"), start * trainer.chunk_env_steps + 1 if resume else None, log)
     chunk_fn = trainer.batched("chunk")
-    bar = tqdm(total=trainer.num_chunks, initial=start, disable=not progress, unit="chunk", file=sys.stderr,
-               desc=f"{cfg.algo.name} {cfg.env.scenario}", dynamic_ncols=True)
+    bar = tqdm(
+        total=trainer.num_chunks,
+        initial=start,
+        disable=not progress,
+        unit="chunk",
+        file=sys.stderr,
+        desc=f"{cfg.algo.name} {cfg.env.scenario}",
+        dynamic_ncols=True,
+    )
     t_loop, steps_done = time.time(), 0
     for c in range(start, trainer.num_chunks):
         runner, m = chunk_fn(runner, hp, env_params)
@@ -305,8 +316,7 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
         tb.write(new_rows)
         with np.errstate(all="ignore"):
             gr = float(np.nanmean(np.asarray(m["goal_rate"]))) if np.any(np.isfinite(m["goal_rate"])) else float("nan")
-            ret = float(np.nanmean(np.asarray(m["episode_return"]))) if np.any(np.isfinite(m["episode_return"])) \
-                else float("nan")
+            ret = float(np.nanmean(np.asarray(m["episode_return"]))) if np.any(np.isfinite(m["episode_return"])) else float("nan")
         post = {"goal_rate": f"{gr:.3f}"}
         if cfg.env.is_defense:
             post["defense_success"] = f"{1 - gr:.3f}"
@@ -322,20 +332,33 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
     loop_wall = time.time() - t_loop
     policy = trainer.batched("policy")(runner)
     checkpoint.save(os.path.join(out, "policy.msgpack"), policy)
-    meta = {"format": "jaxsoccer-policy-1", "learner": cfg.algo.name, "config": C.to_dict(cfg), "grid_points": points,
-            "seeds": n_seeds, "num_agents": trainer.num_agents, "obs_shape": list(trainer.obs_shape),
-            "frame_stack": trainer.k, "leading_axes": ["grid_point", "seed"]}
+    meta = {
+        "format": "jaxsoccer-policy-1",
+        "learner": cfg.algo.name,
+        "config": C.to_dict(cfg),
+        "grid_points": points,
+        "seeds": n_seeds,
+        "num_agents": trainer.num_agents,
+        "obs_shape": list(trainer.obs_shape),
+        "frame_stack": trainer.k,
+        "leading_axes": ["grid_point", "seed"],
+    }
     if cfg.algo.name == "ddpg":
         meta["ddpg_form"] = trainer.learner.form
     checkpoint.atomic_write_text(os.path.join(out, "policy.json"), json.dumps(meta, indent=2) + "\n")
     if rows:
-        plot_learning_curve(os.path.join(out, "learning_curve.png"), rows, points,
-                            f"{cfg.algo.name} on {cfg.env.scenario}")
+        plot_learning_curve(os.path.join(out, "learning_curve.png"), rows, points, f"{cfg.algo.name} on {cfg.env.scenario}")
     report = evaluate_policy(trainer, policy, cfg.train.eval_episodes, cfg.train.seed, points)
     write_report(os.path.join(out, "eval.json"), report)
     sps = steps_done / loop_wall if loop_wall > 0 and steps_done else float("nan")
-    status("complete", chunk=trainer.num_chunks, wall_time_s=round(time.time() - t_start, 2), wall_time_total_s=total_s(),
-           train_loop_s=round(loop_wall, 2), env_steps_per_s=round(sps, 1))
+    status(
+        "complete",
+        chunk=trainer.num_chunks,
+        wall_time_s=round(time.time() - t_start, 2),
+        wall_time_total_s=total_s(),
+        train_loop_s=round(loop_wall, 2),
+        env_steps_per_s=round(sps, 1),
+    )
     log(summary_line(report))
     log(f"wrote {out} ({time.time() - t_start:.1f} s; {sps:,.0f} env steps/s in the training loop, compile included)")
     return report
@@ -344,8 +367,9 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
 def build_parser() -> argparse.ArgumentParser:
     ap = argparse.ArgumentParser(prog="python -m jaxsoccer.train", description=__doc__.split("\n")[0])
     ap.add_argument("--config", required=True, help="YAML config (see configs/)")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="override a config value, e.g. --set algo.lr=1e-4 (repeatable; values parse as YAML)")
+    ap.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="override a config value, e.g. --set algo.lr=1e-4 (repeatable; values parse as YAML)"
+    )
     ap.add_argument("--seeds", type=int, default=None, help="number of seeds (overrides train.seeds)")
     ap.add_argument("--out", default=None, help="output folder (default: runs/<config name>)")
     ap.add_argument("--resume", action="store_true", help="continue the checkpointed run in --out")

@@ -15,16 +15,26 @@ shows the trial, cycle, HFO status and the goals so far. The file is written ato
 
 From Python: :func:`record` returns the frames (and :func:`record_states` the raw states).
 """
+
 from __future__ import annotations
 
 import argparse
 import os
 import sys
-from typing import Callable, List, Optional, Tuple
+from typing import List, Optional
 
 import jax
 import jax.numpy as jnp
 import numpy as np
+
+from jaxsoccer import registry
+from jaxsoccer.algos import common
+from jaxsoccer.algos.config import parse_scalar
+from jaxsoccer.env import SoccerEnv
+from jaxsoccer.evaluate import load_run
+from jaxsoccer.game import spaces as js
+from jaxsoccer.game.state import GOAL, IN_GAME, STATUS_STRINGS
+from jaxsoccer.render import render_episode, render_state
 
 POLICIES = ("npc", "random")
 
@@ -32,19 +42,23 @@ POLICIES = ("npc", "random")
 def _npc_overrides(env) -> dict:
     """``make`` overrides that turn every controlled player of ``env`` into a scripted one."""
     c = env.cfg
-    return {"offense_agents": 0, "offense_npcs": c.offense_agents + c.offense_npcs, "defense_agents": 0,
-            "defense_npcs": c.defense_agents + c.defense_npcs, "agent_play_goalie": False}
+    return {
+        "offense_agents": 0,
+        "offense_npcs": c.offense_agents + c.offense_npcs,
+        "defense_agents": 0,
+        "defense_npcs": c.defense_agents + c.defense_npcs,
+        "agent_play_goalie": False,
+    }
 
 
 def scenario_policy(scenario: str, policy: str, **overrides):
     """``(env, params, act)`` for a scenario without a trained run; ``act(key, obs, state) -> action``."""
-    import jaxsoccer
 
     if policy not in POLICIES:
         raise ValueError(f"--policy {policy!r} unknown; allowed: {', '.join(POLICIES)}")
-    env, params = jaxsoccer.make(scenario, **overrides)
+    env, params = registry.make(scenario, **overrides)
     if policy == "npc":
-        env, params = jaxsoccer.make(scenario, **{**overrides, **_npc_overrides(env)})
+        env, params = registry.make(scenario, **{**overrides, **_npc_overrides(env)})
         space = env.action_space(params)
 
         def act(key, obs, state):
@@ -54,11 +68,11 @@ def scenario_policy(scenario: str, policy: str, **overrides):
 
         def act(key, obs, state):
             return space.sample(key)
+
     return env, params, act
 
 
 def _zeros_action(space):
-    from jaxsoccer import spaces as js
 
     if isinstance(space, js.Tuple):
         return tuple(_zeros_action(s) for s in space.spaces)
@@ -69,16 +83,14 @@ def run_policy(run_dir: str, point: int = 0, seed: int = 0):
     """``(env, params, act, init_carry, push, trainer)`` for the greedy policy of a training run
     folder. The policy reads a carry, the frame stack: ``init_carry(obs)`` starts it,
     ``act(key, obs, state, carry) -> action`` and ``push(carry, obs) -> carry`` after each step."""
-    from jaxsoccer.algos import common
-    from jaxsoccer.evaluate import load_run
-
-    from jaxsoccer.env import SoccerEnv
 
     trainer, policy, meta = load_run(run_dir)
     if not isinstance(trainer.env, SoccerEnv):
-        raise ValueError(f"{run_dir} was trained on {trainer.cfg.env.scenario!r}, which is not a soccer game "
-                         f"(a probe MDP has no pitch to draw); record a run of a soccer scenario, e.g. "
-                         f"python -m jaxsoccer.train --config configs/smoke.yaml --out DIR")
+        raise ValueError(
+            f"{run_dir} was trained on {trainer.cfg.env.scenario!r}, which is not a soccer game "
+            f"(a probe MDP has no pitch to draw); record a run of a soccer scenario, e.g. "
+            f"python -m jaxsoccer.train --config configs/smoke.yaml --out DIR"
+        )
     n_points, n_seeds = jax.tree_util.tree_leaves(policy)[0].shape[:2]
     if not 0 <= point < n_points:
         raise ValueError(f"--point {point} out of range: the run has {n_points} grid point(s)")
@@ -92,7 +104,7 @@ def run_policy(run_dir: str, point: int = 0, seed: int = 0):
         return common.stack_reset(obs[None].astype(dtype), k)
 
     def act(key, obs, state, stack):
-        mask = env.action_mask(state)[None] if trainer.has_mask else jnp.ones((1, trainer.num_agents, 1), bool)
+        mask = env.action_mask(state, env_params)[None] if trainer.has_mask else jnp.ones((1, trainer.num_agents, 1), bool)
         a = trainer.learner.greedy(params_net, stack, mask)
         return jax.tree.map(lambda x: x[0], a)
 
@@ -124,7 +136,7 @@ def record_states(env, params, act, key, episodes: int = 1, max_steps: int = 100
     step = jax.jit(one)
     reset = jax.jit(env.reset)
     out = []
-    for ep in range(episodes):
+    for _ep in range(episodes):
         key, k0 = jax.random.split(key)
         obs, state = reset(k0, params)
         carry = init_carry(obs) if stateful else jnp.zeros(())
@@ -139,24 +151,20 @@ def record_states(env, params, act, key, episodes: int = 1, max_steps: int = 100
     return out
 
 
-def frames_from_states(episodes_states, layout, hold_frames: int = 10, text: Optional[str] = None,
-                       scale: float = 1.0, trail: int = 8) -> List[np.ndarray]:
+def frames_from_states(episodes_states, layout, hold_frames: int = 10, text: Optional[str] = None, scale: float = 1.0, trail: int = 8) -> List[np.ndarray]:
     """RGB frames of recorded episodes: status bar with the running score, a short ball trail, the
     terminal frame repeated ``hold_frames`` times."""
-    from jaxsoccer.render import render_state
-    from jaxsoccer.state import GOAL, IN_GAME
 
     frames, goals, done_eps = [], 0, 0
     for states in episodes_states:
         balls = []
-        for i, (st, status) in enumerate(states):
+        for _i, (st, status) in enumerate(states):
             balls.append(np.asarray(st.world.ball_pos))
             terminal = status != IN_GAME
             if terminal:
                 done_eps += 1
                 goals += int(status == GOAL)
-            img = render_state(st, layout, status=status, text=text, score=(goals, done_eps),
-                               ball_trail=balls[-trail - 1:-1] if trail else None, scale=scale)
+            img = render_state(st, layout, status=status, text=text, score=(goals, done_eps), ball_trail=balls[-trail - 1 : -1] if trail else None, scale=scale)
             frames.append(img)
             if terminal:
                 frames.extend([img] * hold_frames)
@@ -178,13 +186,11 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--fps", type=float, default=10.0)
     ap.add_argument("--hold", type=float, default=1.0, help="seconds to hold each terminal frame")
     ap.add_argument("--scale", type=float, default=1.0, help="frame size factor")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="--scenario: jaxsoccer.make override (repeatable), e.g. --set frames_per_trial=200")
+    ap.add_argument(
+        "--set", action="append", default=[], metavar="KEY=VALUE", help="--scenario: jaxsoccer.make override (repeatable), e.g. --set frames_per_trial=200"
+    )
     args = ap.parse_args(argv)
     try:
-        from jaxsoccer.config import parse_scalar
-        from jaxsoccer.render import render_episode
-
         if os.path.splitext(args.out)[1].lower() not in (".gif", ".mp4"):
             raise ValueError(f"--out {args.out}: use a .gif or .mp4 file name")
         if args.fps <= 0 or args.scale <= 0 or args.hold < 0:
@@ -206,18 +212,15 @@ def main(argv: Optional[List[str]] = None) -> int:
             env, params, act = scenario_policy(args.scenario, args.policy, **over)
             label = f"{args.scenario} {args.policy}"
             eps = record_states(env, params, act, key, args.episodes, args.max_steps)
-        frames = frames_from_states(eps, env.layout, hold_frames=int(round(args.hold * args.fps)), text=label,
-                                    scale=args.scale)
+        frames = frames_from_states(eps, env.layout, hold_frames=int(round(args.hold * args.fps)), text=label, scale=args.scale)
         render_episode(frames, args.out, fps=args.fps)
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
     n = sum(len(e) for e in eps)
     statuses = [e[-1][1] for e in eps]
-    from jaxsoccer.state import STATUS_STRINGS
 
-    print(f"wrote {args.out}: {len(eps)} episode(s), {n} cycles, {len(frames)} frames; "
-          f"ends: {', '.join(STATUS_STRINGS[s] for s in statuses)}", file=sys.stderr)
+    print(f"wrote {args.out}: {len(eps)} episode(s), {n} cycles, {len(frames)} frames; ends: {', '.join(STATUS_STRINGS[s] for s in statuses)}", file=sys.stderr)
     return 0
 
 

@@ -6,13 +6,14 @@ in float64 and rounded as the server's log rounds (1e-4 m, 1e-4 m/cycle, 1e-3 de
 bits and command counters as the server writes them. It tests the conformance *tool* (parsing,
 hidden state, exclusions, resets), not the physics.
 """
+
 import math
 
 import jax.numpy as jnp
 import numpy as np
 
 from jaxsoccer import physics as ph
-from jaxsoccer.conformance import x64
+from jaxsoccer.conformance.precision import x64
 
 SLOTS = [("l", 11, False), ("r", 1, True), ("r", 2, False)]
 NAMES = {ph.DASH: "dash", ph.TURN: "turn", ph.KICK: "kick", ph.TACKLE: "tackle", ph.CATCH: "catch"}
@@ -35,7 +36,7 @@ def _cmd_text(kind, power, angle):
 def script():
     """cycle -> list of (kind, power, angle) per slot; None = no body command."""
     s = {}
-    D, T, K, TK, C = ph.DASH, ph.TURN, ph.KICK, ph.TACKLE, ph.CATCH
+    D, T, _K, TK, C = ph.DASH, ph.TURN, ph.KICK, ph.TACKLE, ph.CATCH
     s[1] = [(D, 60, 0), (T, 0, 10), (D, 80, 0)]
     s[2] = [(D, 30, 0), (T, 0, -5), (TK, 0, 20)]  # r2 tackles the ball in front of it
     for c in range(3, 12):
@@ -66,7 +67,7 @@ def generate():
         counts = [dict(kick=0, dash=0, turn=0, catch=0, move=0, tackle=0) for _ in SLOTS]
         tackle_bits = [(None, 0)] * P  # (cycle of tackle, bits)
         frames, commands, npc_commands = [], [], []
-        bits_next = [0] * P
+        [0] * P
 
         def frame(w, cycle, cmdbits):
             players = []
@@ -78,15 +79,31 @@ def generate():
                 if tc is not None and 1 <= cycle - tc <= 10:
                     fl |= tb
                 players.append(
-                    dict(side=side, unum=unum, goalie=goalie, type=0,
-                         x=round(float(w.pos[i, 0]), 4), y=round(float(w.pos[i, 1]), 4),
-                         vx=round(float(w.vel[i, 0]), 4), vy=round(float(w.vel[i, 1]), 4),
-                         body_deg=round(math.degrees(float(w.body[i])), 3), neck_deg=0.0,
-                         stamina=round(float(w.stamina[i]), 4), effort=round(float(w.effort[i]), 6),
-                         recovery=round(float(w.recovery[i]), 6), state_hex=hex(fl), counts=dict(counts[i])))
-            return dict(cycle=cycle, players=players,
-                        ball=dict(x=round(float(w.ball_pos[0]), 4), y=round(float(w.ball_pos[1]), 4),
-                                  vx=round(float(w.ball_vel[0]), 4), vy=round(float(w.ball_vel[1]), 4)))
+                    dict(
+                        side=side,
+                        unum=unum,
+                        goalie=goalie,
+                        type=0,
+                        x=round(float(w.pos[i, 0]), 4),
+                        y=round(float(w.pos[i, 1]), 4),
+                        vx=round(float(w.vel[i, 0]), 4),
+                        vy=round(float(w.vel[i, 1]), 4),
+                        body_deg=round(math.degrees(float(w.body[i])), 3),
+                        neck_deg=0.0,
+                        stamina=round(float(w.stamina[i]), 4),
+                        effort=round(float(w.effort[i]), 6),
+                        recovery=round(float(w.recovery[i]), 6),
+                        state_hex=hex(fl),
+                        counts=dict(counts[i]),
+                    )
+                )
+            return dict(
+                cycle=cycle,
+                players=players,
+                ball=dict(
+                    x=round(float(w.ball_pos[0]), 4), y=round(float(w.ball_pos[1]), 4), vx=round(float(w.ball_vel[0]), 4), vy=round(float(w.ball_vel[1]), 4)
+                ),
+            )
 
         frames.append(frame(w, 1, [0] * P))
         for cycle in range(1, 19):

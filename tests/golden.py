@@ -56,8 +56,7 @@ ROLLOUTS = [
     ("2v2/any", "2v2", {"actions": "any"}),
     ("defense_2v2/any", "defense_2v2", {"actions": "any"}),
     ("2v2/seed004_masked", "2v2", {"action_set": "seed004", "action_mask": True}),
-    ("defense_1v2/seed001", "defense_1v2", {"action_set": "seed001_defense", "obs_subset": "seed001_defense",
-                                            "reward": "seed001_defense"}),
+    ("defense_1v2/seed001", "defense_1v2", {"action_set": "seed001_defense", "obs_subset": "seed001_defense", "reward": "seed001_defense"}),
     ("1v0/pixels_repeat", "1v0", {"obs": "pixels", "action_repeat": 2, "reward": "seed002"}),
     ("2v2/handcoded_threefry", "2v2", {"offense_team": "handcoded", "defense_team": "handcoded", "rng": "threefry"}),
     ("2v2/deterministic", "2v2", {"deterministic": True, "offense_team": "random", "defense_team": "agent2d"}),
@@ -66,15 +65,33 @@ ROLLOUTS = [
 # (case name, config file, --set overrides): one short run per learner form
 TRAININGS = [
     ("dqn", "configs/smoke.yaml", ["train.total_env_steps=1024", "train.chunk_env_steps=512", "algo.learning_starts=256"]),
-    ("dueling_ddqn", "configs/smoke.yaml", ["train.total_env_steps=1024", "train.chunk_env_steps=512",
-                                           "algo.learning_starts=256", "algo.double=true", "algo.dueling=true"]),
-    ("ddpg_discrete", "configs/defense_ddpg.yaml", ["train.total_env_steps=512", "train.chunk_env_steps=256",
-                                                   "train.num_envs=8", "train.seeds=1", "algo.learning_starts=128"]),
-    ("pddpg", "configs/pddpg_1v0.yaml", ["train.total_env_steps=512", "train.chunk_env_steps=256",
-                                         "train.num_envs=8", "train.seeds=1", "algo.learning_starts=128"]),
-    ("probe_ddpg_continuous", "configs/smoke_probe.yaml", ["env.scenario=probe/continuous", "env.overrides={}",
-                                                            "algo.name=ddpg", "algo.form=continuous",
-                                                            "train.total_env_steps=512", "train.chunk_env_steps=256"]),
+    (
+        "dueling_ddqn",
+        "configs/smoke.yaml",
+        ["train.total_env_steps=1024", "train.chunk_env_steps=512", "algo.learning_starts=256", "algo.double=true", "algo.dueling=true"],
+    ),
+    (
+        "ddpg_discrete",
+        "configs/defense_ddpg.yaml",
+        ["train.total_env_steps=512", "train.chunk_env_steps=256", "train.num_envs=8", "train.seeds=1", "algo.learning_starts=128"],
+    ),
+    (
+        "pddpg",
+        "configs/pddpg_1v0.yaml",
+        ["train.total_env_steps=512", "train.chunk_env_steps=256", "train.num_envs=8", "train.seeds=1", "algo.learning_starts=128"],
+    ),
+    (
+        "probe_ddpg_continuous",
+        "configs/smoke_probe.yaml",
+        [
+            "env.scenario=probe/continuous",
+            "env.overrides={}",
+            "algo.name=ddpg",
+            "algo.form=continuous",
+            "train.total_env_steps=512",
+            "train.chunk_env_steps=256",
+        ],
+    ),
 ]
 
 
@@ -134,7 +151,7 @@ def rollout_digest(scenario: str, overrides: dict) -> str:
 
 
 def training_digest(config: str, sets) -> str:
-    from jaxsoccer import config as C
+    from jaxsoccer.algos import config as C
     from jaxsoccer.train import make_train
 
     cfg = C.load_config(os.path.join(ROOT, config), list(sets))

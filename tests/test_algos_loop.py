@@ -1,5 +1,6 @@
 """The compiled training loop: determinism, seeds, resume == uninterrupted, no re-compilation
 across chunks, scan == chunk loop, sweeps, success replay and frame stacks inside the loop."""
+
 import os
 
 import jax
@@ -7,11 +8,11 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxsoccer import checkpoint
-from jaxsoccer import config as C
 from jaxsoccer.algos import buffer as B
+from jaxsoccer.algos import config as C
 from jaxsoccer.algos.loop import make_train
 from jaxsoccer.evaluate import zeros_like_shapes
+from jaxsoccer.util import checkpoint
 
 os.environ.setdefault("JAXSOCCER_XLA_OPT_LEVEL", "1")  # faster XLA compiles for the test suite
 
@@ -97,8 +98,7 @@ def test_train_scan_equals_chunk_loop_and_sweep_grid():
     runner, metrics = tr.batched("train")(keys, hp, tr.env_params)
     assert metrics["goal_rate"].shape == (2, 3, tr.num_chunks)
     loop, _ = _run_chunks(tr, tr.batched("init")(keys, hp, tr.env_params), hp, tr.num_chunks)
-    for a, b in zip(jax.tree_util.tree_leaves(tr.batched("policy")(runner)),
-                    jax.tree_util.tree_leaves(tr.batched("policy")(loop))):
+    for a, b in zip(jax.tree_util.tree_leaves(tr.batched("policy")(runner)), jax.tree_util.tree_leaves(tr.batched("policy")(loop))):
         np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-5, atol=1e-6)
     pol = tr.batched("policy")(runner)
     w = jax.tree_util.tree_leaves(pol)[0]
@@ -109,10 +109,20 @@ def test_success_replay_and_frame_stacks_inside_the_loop():
     """Random play on the memory probe (2-step episodes, GOAL half the time), 3 stacked frames:
     each env's success buffer holds exactly its goal episodes, in order, as found in the main
     replay; the runner's stacks equal the replay's reconstruction."""
-    cfg = _cfg(**{"env.scenario": "probe/memory", "env.overrides.num_agents": 1, "algo.frame_stack": 3,
-                  "algo.epsilon.schedule": "constant", "algo.epsilon.start": 1.0, "algo.buffer_size": 65536,
-                  "algo.success_replay.enabled": True, "algo.success_replay.capacity": 4096,
-                  "train.num_envs": 4, "train.seeds": 1})
+    cfg = _cfg(
+        **{
+            "env.scenario": "probe/memory",
+            "env.overrides.num_agents": 1,
+            "algo.frame_stack": 3,
+            "algo.epsilon.schedule": "constant",
+            "algo.epsilon.start": 1.0,
+            "algo.buffer_size": 65536,
+            "algo.success_replay.enabled": True,
+            "algo.success_replay.capacity": 4096,
+            "train.num_envs": 4,
+            "train.seeds": 1,
+        }
+    )
     tr = make_train(cfg)
     _, hp = tr.grid()
     runner, _ = _run_chunks(tr, tr.batched("init")(_keys(5, points=1), hp, tr.env_params), hp, 1)
@@ -155,6 +165,4 @@ def test_dqn_refuses_continuous_env_and_bad_form():
     with pytest.raises(ValueError, match="needs a discrete action space"):
         make_train(_cfg(**{"env.scenario": "probe/continuous", "env.overrides": "{}"}))
     with pytest.raises(ValueError, match="needs 'parameterised'"):
-        make_train(_cfg(**{"env.scenario": "probe/parameterised", "env.overrides": "{}", "algo.name": "ddpg",
-                           "algo.form": "continuous"}))
-
+        make_train(_cfg(**{"env.scenario": "probe/parameterised", "env.overrides": "{}", "algo.name": "ddpg", "algo.form": "continuous"}))

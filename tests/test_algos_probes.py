@@ -3,6 +3,7 @@
 Compile time is kept out of the budget: every learner variant is compiled once, and all probe
 MDPs (same shapes, different tables passed as traced data) x seeds train in that one call.
 """
+
 import functools
 import os
 
@@ -10,7 +11,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from jaxsoccer import config as C
+from jaxsoccer.algos import config as C
 from jaxsoccer.algos import probe_envs as P
 from jaxsoccer.algos.loop import make_train
 
@@ -23,12 +24,28 @@ BOOTSTRAP = [0.0] * 7 + [1.0]  # the last 'endless' copy bootstraps through the 
 
 
 def _dqn_cfg(**algo):
-    base = {"name": "dqn", "lr": 3e-3, "gamma": GAMMA, "batch_size": 64, "buffer_size": 4096, "learning_starts": 256,
-            "target_update": "polyak", "tau": 0.1, "gradient_steps": 2, "loss": "mse",
-            "network": {"hidden": [32, 32]}, "epsilon": {"schedule": "linear", "start": 1.0, "end": 0.2, "steps": 2000}}
+    base = {
+        "name": "dqn",
+        "lr": 3e-3,
+        "gamma": GAMMA,
+        "batch_size": 64,
+        "buffer_size": 4096,
+        "learning_starts": 256,
+        "target_update": "polyak",
+        "tau": 0.1,
+        "gradient_steps": 2,
+        "loss": "mse",
+        "network": {"hidden": [32, 32]},
+        "epsilon": {"schedule": "linear", "start": 1.0, "end": 0.2, "steps": 2000},
+    }
     base.update(algo)
-    return C.from_dict({"env": {"scenario": "probe/two_step", "overrides": {"num_agents": 2}}, "algo": base,
-                        "train": {"num_envs": 4, "total_env_steps": 8000, "chunk_env_steps": 2000, "seeds": SEEDS}})
+    return C.from_dict(
+        {
+            "env": {"scenario": "probe/two_step", "overrides": {"num_agents": 2}},
+            "algo": base,
+            "train": {"num_envs": 4, "total_env_steps": 8000, "chunk_env_steps": 2000, "seeds": SEEDS},
+        }
+    )
 
 
 @functools.lru_cache(maxsize=None)
@@ -112,8 +129,7 @@ def test_advantage_learning_widens_action_gaps_and_keeps_the_greedy_action():
     tr, runner, m = _train_probes(cfg, names, (0.0,) * 4)
     assert runner.buffer.data.mask is not None
     low = (-1 - alpha * 1) / (1 - alpha)  # reward -1 against a best value of 1: -3
-    want = {"obs_action": [[1, low], [low, 1]], "action_reward": [[low, 1]], "two_step": [[GAMMA, GAMMA], [1, 1]],
-            "masked": [[GAMMA, GAMMA], [1, None]]}
+    want = {"obs_action": [[1, low], [low, 1]], "action_reward": [[low, 1]], "two_step": [[GAMMA, GAMMA], [1, 1]], "masked": [[GAMMA, GAMMA], [1, None]]}
     for i, name in enumerate(names):
         table = P.DISCRETE_PROBES[name]().obs_table
         for seed in range(SEEDS):
@@ -128,8 +144,13 @@ def test_dueling_ddqn_with_frame_stack_and_success_replay():
     """Dueling + Double, 2 stacked frames, success replay on: solves the memory probe (impossible
     without the stack: Q(C after A) = (1, -1), Q(C after B) = (-1, 1)) and recovers Q on stacks
     built as the runner builds them."""
-    cfg = _dqn_cfg(double=True, dueling=True, frame_stack=2, network={"hidden": [32], "dueling_hidden": [32]},
-                   success_replay={"enabled": True, "prob": 0.25, "capacity": 512})
+    cfg = _dqn_cfg(
+        double=True,
+        dueling=True,
+        frame_stack=2,
+        network={"hidden": [32], "dueling_hidden": [32]},
+        success_replay={"enabled": True, "prob": 0.25, "capacity": 512},
+    )
     names = ("memory", "two_step", "obs_action")
     tr, runner, m = _train_probes(cfg, names, (0.0, 0.0, 0.0))
     o = {n: np.asarray(P.DISCRETE_PROBES[n]().obs_table) for n in names}
@@ -146,8 +167,7 @@ def test_dueling_ddqn_with_frame_stack_and_success_replay():
     ]
     for seed in range(SEEDS):
         for name, stack, want in cases:
-            q = np.asarray(tr.learner.q_values(_policy(tr, runner, names.index(name), seed),
-                                               jnp.asarray(np.stack(stack))[None]))[0]
+            q = np.asarray(tr.learner.q_values(_policy(tr, runner, names.index(name), seed), jnp.asarray(np.stack(stack))[None]))[0]
             assert np.allclose(q, want, atol=0.15), (name, seed, stack, q, want)
     # the success buffer filled with goal transitions only
     suc = runner.success
@@ -158,13 +178,30 @@ def test_dueling_ddqn_with_frame_stack_and_success_replay():
 # DDPG
 # ---------------------------------------------------------------------------------------------
 def _ddpg_cfg(scenario, overrides, total=6000, **algo):
-    base = {"name": "ddpg", "gamma": GAMMA, "batch_size": 64, "buffer_size": 4096, "learning_starts": 256,
-            "target_update": "polyak", "tau": 0.05, "loss": "mse", "actor_lr": 1e-3, "critic_lr": 3e-3,
-            "actor": {"hidden": [64, 64]}, "critic": {"hidden": [64, 64]},
-            "epsilon": {"schedule": "none"}, "noise": {"kind": "gaussian", "sigma": 0.3}}
+    base = {
+        "name": "ddpg",
+        "gamma": GAMMA,
+        "batch_size": 64,
+        "buffer_size": 4096,
+        "learning_starts": 256,
+        "target_update": "polyak",
+        "tau": 0.05,
+        "loss": "mse",
+        "actor_lr": 1e-3,
+        "critic_lr": 3e-3,
+        "actor": {"hidden": [64, 64]},
+        "critic": {"hidden": [64, 64]},
+        "epsilon": {"schedule": "none"},
+        "noise": {"kind": "gaussian", "sigma": 0.3},
+    }
     base.update(algo)
-    return C.from_dict({"env": {"scenario": scenario, "overrides": overrides}, "algo": base,
-                        "train": {"num_envs": 8, "total_env_steps": total, "chunk_env_steps": 2000, "seeds": SEEDS}})
+    return C.from_dict(
+        {
+            "env": {"scenario": scenario, "overrides": overrides},
+            "algo": base,
+            "train": {"num_envs": 8, "total_env_steps": total, "chunk_env_steps": 2000, "seeds": SEEDS},
+        }
+    )
 
 
 @functools.lru_cache(maxsize=None)
@@ -178,8 +215,7 @@ def _train_single(cfg):
 
 def test_ddpg_continuous_recovers_optimal_action():
     """Form (a): Box actions with unequal bounds ([-2, 2] and [0, 10]); OU noise."""
-    cfg = _ddpg_cfg("probe/continuous", {"low": [-2.0, 0.0], "high": [2.0, 10.0]}, noise={"kind": "ou", "sigma": 0.2,
-                                                                                           "theta": 0.5})
+    cfg = _ddpg_cfg("probe/continuous", {"low": [-2.0, 0.0], "high": [2.0, 10.0]}, noise={"kind": "ou", "sigma": 0.2, "theta": 0.5})
     tr, runner, m = _train_single(cfg)
     assert tr.learner.form == "continuous" and not tr.learner.inverting
     obs = jnp.asarray(np.random.RandomState(0).uniform(-1, 1, (32, 1, 2)), jnp.float32)

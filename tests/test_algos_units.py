@@ -1,5 +1,6 @@
 """Unit tests of the learners' pieces: schedules, masking, targets, dueling, buffer, success replay,
 frame stacks, inverting gradients, checkpoints and the probe environments' contract."""
+
 import os
 
 import flax.linen as nn
@@ -8,13 +9,15 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxsoccer import checkpoint, registry
+from jaxsoccer import registry
 from jaxsoccer.algos import buffer as B
 from jaxsoccer.algos import common, networks
 from jaxsoccer.algos import probe_envs as P
 from jaxsoccer.algos.ddpg import detect_form, invert_gradients
 from jaxsoccer.algos.dqn import td_targets
-from jaxsoccer import spaces
+from jaxsoccer.game import spaces
+from jaxsoccer.util import checkpoint
+from jaxsoccer.util.stats import wilson_interval
 
 
 # ---------------------------------------------------------------------------------------------
@@ -25,7 +28,7 @@ def test_linear_and_step_epsilon_schedules():
     assert f("linear", 0) == 1.0
     assert f("linear", 500) == pytest.approx(0.505)
     assert f("linear", 1000) == pytest.approx(0.01)
-    assert f("linear", 10 ** 6) == pytest.approx(0.01)
+    assert f("linear", 10**6) == pytest.approx(0.01)
     # seed 004's abrupt schedule: 1.0 for the first `steps` actions, then the end value
     assert f("step", 999) == 1.0 and f("step", 1000) == pytest.approx(0.01)
     assert f("constant", 123) == 1.0 and f("none", 0) == 0.0
@@ -45,7 +48,7 @@ def test_masked_argmax_max_and_random_never_pick_illegal():
 
 def test_epsilon_greedy_evaluation_policy():
     """eps 0 is the greedy action; eps 1 a uniformly random legal one; in between a mix."""
-    from jaxsoccer import config as C
+    from jaxsoccer.algos import config as C
     from jaxsoccer.algos.dqn import DQN
 
     algo = C.from_dict({"algo": {"network": {"hidden": [8]}}}).algo
@@ -63,11 +66,11 @@ def test_epsilon_greedy_evaluation_policy():
 
 def test_huber_and_wilson():
     np.testing.assert_allclose(common.huber(jnp.array([0.5, -2.0]), 1.0), [0.125, 1.5])
-    lo, hi = common.wilson_interval(50, 100)
+    lo, hi = wilson_interval(50, 100)
     assert lo == pytest.approx(0.4038, abs=1e-4) and hi == pytest.approx(0.5962, abs=1e-4)
-    lo, hi = common.wilson_interval(0, 10)
+    lo, hi = wilson_interval(0, 10)
     assert lo == 0.0 and hi == pytest.approx(0.2775, abs=1e-4)
-    assert common.wilson_interval(0, 0) == (0.0, 1.0)
+    assert wilson_interval(0, 0) == (0.0, 1.0)
 
 
 def test_double_vs_vanilla_targets_and_masked_bootstrap():
@@ -140,9 +143,16 @@ def test_init_options_and_pluggable_torso():
 def _row(n, value, t=0, term=False, obs_dim=1, next_value=None):
     v = jnp.full((n, obs_dim), value, jnp.float32)
     nv = v + 1 if next_value is None else jnp.full((n, obs_dim), next_value, jnp.float32)
-    return B.Transition(obs=v, action=jnp.arange(n, dtype=jnp.int32), reward=jnp.full((n,), value, jnp.float32),
-                        next_obs=nv, terminated=jnp.full((n,), term), truncated=jnp.zeros((n,), bool),
-                        next_mask=jnp.ones((n, 2), bool), t=jnp.full((n,), t, jnp.int32))
+    return B.Transition(
+        obs=v,
+        action=jnp.arange(n, dtype=jnp.int32),
+        reward=jnp.full((n,), value, jnp.float32),
+        next_obs=nv,
+        terminated=jnp.full((n,), term),
+        truncated=jnp.zeros((n,), bool),
+        next_mask=jnp.ones((n, 2), bool),
+        t=jnp.full((n,), t, jnp.int32),
+    )
 
 
 def test_buffer_wraparound_keeps_newest_rows():
@@ -210,8 +220,14 @@ def test_n_step_returns_stop_at_episode_ends_and_at_the_newest_row():
     """k = 2, n = 3, gamma = 0.5, one stream. Episode 1: obs/reward 10, 11, 12 (terminal, final obs
     13); episode 2: 20 (truncated, final obs 21); episode 3: 30, 31 (still running: 31 is newest)."""
     buf = B.init(_row(1, 0.0), rows=16)
-    seq = [(10, 0, False, False, 11), (11, 1, False, False, 12), (12, 2, True, False, 13),
-           (20, 0, False, True, 21), (30, 0, False, False, 31), (31, 1, False, False, 32)]
+    seq = [
+        (10, 0, False, False, 11),
+        (11, 1, False, False, 12),
+        (12, 2, True, False, 13),
+        (20, 0, False, True, 21),
+        (30, 0, False, False, 31),
+        (31, 1, False, False, 32),
+    ]
     for v, t, term, trunc, nv in seq:
         buf = B.add(buf, _trunc_row(1, float(v), t=t, term=term, trunc=trunc, next_value=float(nv)))
     rows, cols = jnp.arange(6), jnp.zeros(6, jnp.int32)
@@ -224,8 +240,7 @@ def test_n_step_returns_stop_at_episode_ends_and_at_the_newest_row():
     np.testing.assert_array_equal(np.asarray(b.truncated), [False, False, False, True, False, False])
     # the observation stack is the sampled row's; the next stack is the last row read's
     np.testing.assert_array_equal(np.asarray(b.obs), np.asarray(one.obs))
-    np.testing.assert_array_equal(np.asarray(b.next_obs[..., 0]), [[12, 13], [12, 13], [12, 13], [20, 21],
-                                                                    [31, 32], [31, 32]])
+    np.testing.assert_array_equal(np.asarray(b.next_obs[..., 0]), [[12, 13], [12, 13], [12, 13], [20, 21], [31, 32], [31, 32]])
     np.testing.assert_array_equal(np.asarray(b.action), np.asarray(one.action))
     # the learners bootstrap with gamma^m from the batch, gamma itself for one-step batches
     hp = type("HP", (), {"gamma": 0.9})()
@@ -240,14 +255,13 @@ def test_n_step_returns_stop_at_episode_ends_and_at_the_newest_row():
 
 
 def test_success_replay_n_step_windows_stay_inside_committed_episodes():
-    E, C = 1, 8
+    _E, C = 1, 8
     sb = B.success_init(jax.tree_util.tree_map(lambda x: x[:, None], _row(1, 0.0)), C)
     # (100, 101, 102: GOAL), (200, 201: no goal, dropped), (300, 301: GOAL)
     for base, n, goal in [(100, 3, True), (200, 2, False), (300, 2, True)]:
         for t in range(n):
             end = t == n - 1
-            step = jax.tree_util.tree_map(lambda x: x[:, None], _row(1, float(base + t), t=t, term=end and goal,
-                                                                     next_value=float(base + t + 1)))
+            step = jax.tree_util.tree_map(lambda x: x[:, None], _row(1, float(base + t), t=t, term=end and goal, next_value=float(base + t + 1)))
             step = step.replace(truncated=jnp.full((1, 1), end and not goal))
             sb = B.success_add(sb, step, jnp.array([end]), jnp.array([end and goal]))
     b = B.success_sample(sb, jax.random.PRNGKey(0), 512, k=1, n_step=3, gamma=1.0)
@@ -285,8 +299,7 @@ def test_success_replay_holds_exactly_the_goal_episodes_in_order():
     # sampling draws only committed rows, and both frames of a stack come from the same episode
     batch = B.success_sample(sb, jax.random.PRNGKey(0), 2048, k=2)
     assert set(np.unique(np.asarray(batch.reward)).astype(int)) == {300, 301, 400, 401, 402, 403}
-    m = B.mix(jax.random.PRNGKey(1), B.sample(B.add(B.init(_row(1, 0.0), 4), _row(1, -1.0)), jax.random.PRNGKey(2),
-                                              2048, 2), batch, 1.0, jnp.bool_(True))
+    m = B.mix(jax.random.PRNGKey(1), B.sample(B.add(B.init(_row(1, 0.0), 4), _row(1, -1.0)), jax.random.PRNGKey(2), 2048, 2), batch, 1.0, jnp.bool_(True))
     assert np.all(np.asarray(m.reward) >= 300)
     m0 = B.mix(jax.random.PRNGKey(1), batch.replace(reward=batch.reward * 0 - 1), batch, 1.0, jnp.bool_(False))
     assert np.all(np.asarray(m0.reward) == -1)
@@ -361,9 +374,9 @@ def test_q_star_and_all_discrete_probes_share_shapes():
 def test_compiled_functions_refuse_silent_retraces():
     """Batched loop functions are jitted per argument signature under chex.assert_max_traces(n=1):
     a new signature compiles once; re-tracing a signature already compiled raises."""
-    from jaxsoccer.algos.loop import _Compiled
+    from jaxsoccer.algos.compiled import Compiled
 
-    f = _Compiled(lambda x: x * 2.0, label="double")
+    f = Compiled(lambda x: x * 2.0, label="double")
     np.testing.assert_allclose(f(jnp.ones(3)), 2.0)
     f(jnp.ones(3))
     f(jnp.ones(4))  # a new shape is a new signature: compiled once more, legitimately
@@ -375,7 +388,7 @@ def test_compiled_functions_refuse_silent_retraces():
 
 
 def test_learning_rate_decays_linearly_to_lr_end_over_the_run():
-    from jaxsoccer import config as C
+    from jaxsoccer.algos import config as C
     from jaxsoccer.algos.loop import Trainer
 
     base = C.load_config("configs/smoke.yaml")
@@ -399,7 +412,7 @@ def test_learning_rate_decays_linearly_to_lr_end_over_the_run():
 def test_policy_average_is_a_moving_average_of_the_online_parameters():
     """algo.policy_average: each update moves the saved policy's parameters towards the new
     online ones by the rate; 0 = the online parameters."""
-    from jaxsoccer import config as C
+    from jaxsoccer.algos import config as C
     from jaxsoccer.algos import hparams as H
     from jaxsoccer.algos.buffer import Batch
     from jaxsoccer.algos.dqn import DQN
@@ -411,16 +424,21 @@ def test_policy_average_is_a_moving_average_of_the_online_parameters():
     ls = dqn.init(jax.random.PRNGKey(0), hp)
     assert dqn.policy_params(ls) is ls.avg_params
     k = jax.random.split(jax.random.PRNGKey(1), 3)
-    batch = Batch(obs=jax.random.normal(k[0], (16, 1, 2)), action=jnp.arange(16) % 3,
-                  reward=jax.random.normal(k[1], (16,)), next_obs=jax.random.normal(k[2], (16, 1, 2)),
-                  terminated=jnp.zeros(16, bool), truncated=jnp.zeros(16, bool), next_mask=jnp.ones((16, 3), bool))
+    batch = Batch(
+        obs=jax.random.normal(k[0], (16, 1, 2)),
+        action=jnp.arange(16) % 3,
+        reward=jax.random.normal(k[1], (16,)),
+        next_obs=jax.random.normal(k[2], (16, 1, 2)),
+        terminated=jnp.zeros(16, bool),
+        truncated=jnp.zeros(16, bool),
+        next_mask=jnp.ones((16, 3), bool),
+    )
     expect = ls.params
     for _ in range(3):
         new, _ = dqn.update(ls, hp, batch)
         expect = jax.tree_util.tree_map(lambda a, p: (1 - rate) * a + rate * p, expect, new.params)
         ls = new
-    jax.tree_util.tree_map(lambda a, b: np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-7),
-                           dqn.policy_params(ls), expect)
+    jax.tree_util.tree_map(lambda a, b: np.testing.assert_allclose(a, b, rtol=1e-5, atol=1e-7), dqn.policy_params(ls), expect)
     diff = jax.tree_util.tree_map(lambda a, b: float(jnp.max(jnp.abs(a - b))), ls.params, ls.avg_params)
     assert max(jax.tree_util.tree_leaves(diff)) > 1e-4  # the average lags the online parameters
     plain = DQN(C.from_dict({"algo": {"network": {"hidden": [8]}}}).algo, 3, (2,), clip=False)
@@ -437,7 +455,7 @@ def test_policy_average_is_a_moving_average_of_the_online_parameters():
 def test_act_with_average_acts_with_the_averaged_parameters():
     """algo.act_with_average: exploration acts greedily w.r.t. the averaged parameters, not the
     online ones (epsilon 0 here, so the action is the greedy one)."""
-    from jaxsoccer import config as C
+    from jaxsoccer.algos import config as C
     from jaxsoccer.algos import hparams as H
     from jaxsoccer.algos.dqn import DQN
 

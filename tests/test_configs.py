@@ -1,11 +1,12 @@
 """Every shipped config loads (unknown keys / bad values would raise) and builds its environment."""
+
 import glob
 import os
 
 import pytest
 
 import jaxsoccer
-from jaxsoccer.config import load_config
+from jaxsoccer.algos.config import load_config
 
 CONFIGS = sorted(glob.glob(os.path.join(os.path.dirname(__file__), "..", "configs", "*.yaml")))
 PAPER = ("dqn_1v0", "ddqn_1v1", "dqn_2v2", "dqn_3v3", "defense_dqn", "defense_dueling_ddqn", "defense_ddpg", "pddpg_1v0", "smoke")

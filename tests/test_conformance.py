@@ -1,5 +1,6 @@
 """Conformance against the real HFO server's recorded trajectories (all cases must PASS), and the
 conformance tool's handling of tackles, catches, unknown scripted commands and trial resets."""
+
 import copy
 import json
 import os
@@ -7,10 +8,10 @@ import subprocess
 import sys
 
 import pytest
-
-from jaxsoccer import conformance as cf
-
 from casegen import generate
+
+from jaxsoccer.conformance import cli
+from jaxsoccer.conformance import trajectories as cf
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 VENDORED = os.path.join(HERE, "data", "conformance")
@@ -22,7 +23,7 @@ def _cases():
     found = {}
     for d in (VENDORED, SHARED):
         if os.path.isdir(d):
-            traj, _ = cf.collect([d])
+            traj, _ = cli.collect([d])
             for t in traj:
                 found[os.path.basename(t)] = t
     return sorted(found.values())

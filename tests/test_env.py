@@ -2,6 +2,7 @@
 the spaces and fixed info keys; terminal semantics and autoreset; determinism; vmap; bad input.
 
 A representative subset runs by default; the full matrix is marked slow."""
+
 import chex
 import jax
 import jax.numpy as jnp
@@ -10,12 +11,17 @@ import pytest
 
 import jaxsoccer
 from jaxsoccer import physics as ph
-from jaxsoccer.state import GOAL, IN_GAME, OUT_OF_BOUNDS, OUT_OF_TIME
+from jaxsoccer.game.state import GOAL, IN_GAME, OUT_OF_TIME
 
 INFO_KEYS = {"status", "final_obs", "action_mask", "final_action_mask", "last_action_ok", "reward_terms", "episode_stats"}
 STAT_KEYS = {"length", "goals", "passes", "assists", "team_goals", "last_touch", "goals_per_player"}
 
-DEFAULT = [("1v0", "high_level", "high_level"), ("1v1", "high_level", "low_level"), ("2v2", "low_level", "high_level"), ("defense_1v2", "high_level", "high_level")]
+DEFAULT = [
+    ("1v0", "high_level", "high_level"),
+    ("1v1", "high_level", "low_level"),
+    ("2v2", "low_level", "high_level"),
+    ("defense_1v2", "high_level", "high_level"),
+]
 FULL = [
     (s, o, a)
     for s in ("1v0", "1v1", "1v2", "2v1", "2v2", "3v3", "4v5", "defense_1v2", "defense_2v2")
@@ -31,6 +37,7 @@ def compiled(scenario, obs, actions):
     k = (scenario, obs, actions)
     if k not in _CACHE:
         env, params = jaxsoccer.make(scenario, obs=obs, actions=actions)
+
         def step(key, state, action, params, _env=env):
             return _env.step(key, state, action, params)
 
@@ -54,7 +61,7 @@ def _contract(scenario, obs, actions, steps=6):
     osp = env.observation_space(params)
     assert o.shape == osp.shape and o.dtype == jnp.float32
     assert bool(osp.contains(o)), (o.min(), o.max())
-    for t in range(steps):
+    for _t in range(steps):
         key, ka, ks = jax.random.split(key, 3)
         a = sample_action(env, params, ka, s)
         o, s, r, term, trunc, info = step(ks, s, a, params)
@@ -141,8 +148,7 @@ def test_action_repeat_holds_the_action_and_stops_at_the_trial_end():
             o1, st, r1, t1, tr1, i1 = cycle(k, st, move, params)
             total = total + r1
             terms = i1["reward_terms"] if terms is None else jax.tree.map(jnp.add, terms, i1["reward_terms"])
-        chex.assert_trees_all_close((o3, s3, t3, tr3, i3["status"], i3["final_obs"]),
-                                    (o1, st, t1, tr1, i1["status"], i1["final_obs"]), atol=1e-5)
+        chex.assert_trees_all_close((o3, s3, t3, tr3, i3["status"], i3["final_obs"]), (o1, st, t1, tr1, i1["status"], i1["final_obs"]), atol=1e-5)
         np.testing.assert_allclose(np.asarray(r3), np.asarray(total), rtol=1e-6)
         chex.assert_trees_all_close(i3["reward_terms"], terms, rtol=1e-6)
         assert int(s3.stats.length) == int(s.stats.length) + cycles
@@ -158,7 +164,7 @@ def test_determinism_and_spawn_variety():
         key = jax.random.PRNGKey(seed)
         o, s = reset(key, params)
         traj = [o]
-        for t in range(5):
+        for _t in range(5):
             key, ka, ks = jax.random.split(key, 3)
             o, s, *_ = step(ks, s, sample_action(env, params, ka, s), params)
             traj.append(o)

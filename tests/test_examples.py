@@ -1,4 +1,5 @@
 """The scripts in examples/ run with tiny budgets and give meaningful answers."""
+
 import importlib.util
 import os
 
@@ -42,8 +43,7 @@ def test_kick_to_target_analytic_formula_is_the_physics():
 
 
 def test_research_vmap_reports_goal_rates(capsys):
-    out = _load("research_vmap").main(["--scenario", "1v0", "--games", "4", "--steps", "160",
-                                       "--frames-per-trial", "150"])
+    out = _load("research_vmap").main(["--scenario", "1v0", "--games", "4", "--steps", "160", "--frames-per-trial", "150"])
     for name in ("hand-written", "random"):
         assert 0.0 <= out[name] <= 1.0
     assert out["hand-written_episodes"] >= 4  # every game finishes at least one episode in 160 cycles
@@ -54,8 +54,7 @@ def test_research_vmap_reports_goal_rates(capsys):
 def test_hfo_agent_plays_episodes_to_server_down(capsys):
     from jaxsoccer import hfo
 
-    statuses = _load("hfo_agent").main(["--scenario", "1v0", "--trials", "2", "--frames-per-trial", "100",
-                                        "--seed", "3"])
+    statuses = _load("hfo_agent").main(["--scenario", "1v0", "--trials", "2", "--frames-per-trial", "100", "--seed", "3"])
     assert statuses[-1] == hfo.SERVER_DOWN and len(statuses) == 3  # 2 trials, then the server goes down
     assert all(s in (hfo.GOAL, hfo.CAPTURED_BY_DEFENSE, hfo.OUT_OF_BOUNDS, hfo.OUT_OF_TIME) for s in statuses[:-1])
     lines = capsys.readouterr().out.strip().splitlines()
@@ -72,6 +71,5 @@ def test_sb3_train_without_sb3_exits_with_a_message(capsys, monkeypatch):
 
 def test_sb3_train_dqn_runs():
     pytest.importorskip("stable_baselines3")
-    out = _load("sb3_train").main(["--timesteps", "300", "--learning-starts", "100", "--frames-per-trial", "100",
-                                   "--eval-episodes", "2"])
+    out = _load("sb3_train").main(["--timesteps", "300", "--learning-starts", "100", "--frames-per-trial", "100", "--eval-episodes", "2"])
     assert 0.0 <= out["goal_rate"] <= 1.0 and out["episodes"] == 2

@@ -1,12 +1,13 @@
 """Feature conformance against observations recorded from the real HFO server: every shared feature
 file must PASS (README section 2), and the judge must catch a corrupted record."""
+
 import glob
 import json
 import os
 
 import pytest
 
-from jaxsoccer import feature_conformance as fc
+from jaxsoccer.conformance import features as fc
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 VENDORED = os.path.join(HERE, "data", "conformance", "features")

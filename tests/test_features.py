@@ -1,9 +1,10 @@
 """HFO observation features (spec hfo.md sections 2, 3, 3.1) on hand-built worlds.
 
 Expected values are computed here from the spec's formulas, independently of
-``jaxsoccer.features``: literal arithmetic for the key entries, plus small NumPy references of
+``jaxsoccer.game.features``: literal arithmetic for the key entries, plus small NumPy references of
 both feature sets (Python loops, HFO's list-splitting open-angle routine) for whole vectors.
 """
+
 import math
 
 import chex
@@ -14,10 +15,10 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from jaxsoccer import features as F
-from jaxsoccer import geometry as geo
 from jaxsoccer import physics as ph
-from jaxsoccer.params import EnvConfig, EnvParams, make_layout
+from jaxsoccer.game import features as F
+from jaxsoccer.game.params import EnvConfig, EnvParams, make_layout
+from jaxsoccer.sim import geometry as geo
 
 MAXD = math.hypot(52.5, 68.0)  # sqrt(52.5^2 + 68^2) = 85.90838
 LANDMARKS = [(52.5, 0), (52.5, -7.01), (52.5, 7.01), (36, 0), (36, -20.16), (36, 20.16), (0, 0), (0, -34), (52.5, -34), (52.5, 34), (0, 34)]
@@ -256,7 +257,9 @@ def test_high_level_defense_by_hand():
     full = math.atan2(7.01 - 10, 97.5) - math.atan2(-7.01 - 10, 97.5)
     np.testing.assert_allclose(f[8], 2 * full / math.pi - 1, atol=1e-5)
     np.testing.assert_allclose(f[9], 2 * math.hypot(5, 4) / MAXD - 1, atol=1e-6)
-    np.testing.assert_allclose(f[13:19], [2 * (-51 + 57.75) / 63 - 1, 2 * (-1 + 37.4) / 74.8 - 1, 1.0, 2 * (-40 + 57.75) / 63 - 1, 2 * (6 + 37.4) / 74.8 - 1, 11.0], atol=1e-6)
+    np.testing.assert_allclose(
+        f[13:19], [2 * (-51 + 57.75) / 63 - 1, 2 * (-1 + 37.4) / 74.8 - 1, 1.0, 2 * (-40 + 57.75) / 63 - 1, 2 * (6 + 37.4) / 74.8 - 1, 11.0], atol=1e-6
+    )
     assert f[19] == -1.0
     np.testing.assert_allclose(f[20], 2 * 5000 / 8000 - 1, atol=1e-6)
     np.testing.assert_allclose(f, ref_high_level(recs, ball, a, 1, 1, False), atol=2e-6)
@@ -289,7 +292,9 @@ def test_high_level_sentinels():
 
 def test_kickable_edge_1_03():
     for d, want in ((1.0299, 1.0), (1.03 - 1e-6, 1.0), (1.0302, -1.0), (1.05, -1.0)):
-        w, lay, _ = build(EnvConfig(offense_agents=1, defense_npcs=1), {(1, 11): player(20.0, 0.0), (-1, 1): player(52.5, 0.0)}, ballat(20.0, 0.0), dtype=jnp.float32)
+        w, lay, _ = build(
+            EnvConfig(offense_agents=1, defense_npcs=1), {(1, 11): player(20.0, 0.0), (-1, 1): player(52.5, 0.0)}, ballat(20.0, 0.0), dtype=jnp.float32
+        )
         w = w.replace(ball_pos=jnp.asarray([20.0, d], jnp.float32))
         assert float(HL(w, lay, 0, True)[5]) == want, d
         assert float(LL(w, lay, 0, True)[12]) == want, d
@@ -320,10 +325,27 @@ def test_low_level_offense_by_hand():
     np.testing.assert_allclose(f[46:50], [1 - 2 * 30 / 57.75, 1 - 2 * 22.5 / 57.75, 1 - 2 * 44 / 71.4, 1 - 2 * 24 / 71.4], atol=1e-6)
     # ball: the nearest opponent to it (r2, 8.5 m) is far, so its velocity is reported
     bd = math.atan2(1, 2) - body
-    np.testing.assert_allclose(f[50:58], [1, math.sin(bd), math.cos(bd), 1 - 2 * math.hypot(2, 1) / MAXD, 1, 2 * math.hypot(0.5, 0.5) / 5 - 1, math.sin(-math.pi / 4), math.cos(-math.pi / 4)], atol=1e-6)
+    np.testing.assert_allclose(
+        f[50:58],
+        [1, math.sin(bd), math.cos(bd), 1 - 2 * math.hypot(2, 1) / MAXD, 1, 2 * math.hypot(0.5, 0.5) / 5 - 1, math.sin(-math.pi / 4), math.cos(-math.pi / 4)],
+        atol=1e-6,
+    )
     # teammate block, then opponents sorted by distance: r2 first, goalie second
     t = math.atan2(-15, 10) - body
-    np.testing.assert_allclose(f[58:66], [math.sin(t), math.cos(t), 1 - 2 * math.hypot(10, 15) / MAXD, math.sin(-1.0), math.cos(-1.0), 2 * math.hypot(0.1, 0.05) / 0.75 - 1, math.sin(math.atan2(0.05, -0.1)), math.cos(math.atan2(0.05, -0.1))], atol=1e-6)
+    np.testing.assert_allclose(
+        f[58:66],
+        [
+            math.sin(t),
+            math.cos(t),
+            1 - 2 * math.hypot(10, 15) / MAXD,
+            math.sin(-1.0),
+            math.cos(-1.0),
+            2 * math.hypot(0.1, 0.05) / 0.75 - 1,
+            math.sin(math.atan2(0.05, -0.1)),
+            math.cos(math.atan2(0.05, -0.1)),
+        ],
+        atol=1e-6,
+    )
     np.testing.assert_allclose(f[66 + 3 : 66 + 5], [math.sin(2.5), math.cos(2.5)], atol=1e-6)  # r2's body
     np.testing.assert_allclose(f[82:86], [0.07, 0.02, 0.01, -1.0], atol=1e-7)
     np.testing.assert_allclose(f, ref_low_level(recs, ball, a, 1, 2, False), atol=2e-6)
@@ -409,7 +431,12 @@ def test_frozen_and_collision_flags():
     w, lay, _ = build(cfg, ps, ballat(31.0, 0.0))
     f = np.asarray(LL(w, lay, 0, True))
     np.testing.assert_array_equal(f[8:12], [1.0, 1.0, -1.0, 1.0])
-    w = w.replace(tackle_cycles=jnp.zeros(2, jnp.int32), foul_charge_cycles=jnp.asarray([2, 0], jnp.int32), coll_ball=jnp.zeros(2, bool), coll_player=jnp.asarray([True, False]))
+    w = w.replace(
+        tackle_cycles=jnp.zeros(2, jnp.int32),
+        foul_charge_cycles=jnp.asarray([2, 0], jnp.int32),
+        coll_ball=jnp.zeros(2, bool),
+        coll_player=jnp.asarray([True, False]),
+    )
     f = np.asarray(LL(w, lay, 0, True))
     np.testing.assert_array_equal(f[8:12], [1.0, -1.0, 1.0, 1.0])
     w = w.replace(foul_charge_cycles=jnp.zeros(2, jnp.int32))
@@ -472,7 +499,7 @@ def test_open_angle_matches_hfo_split_routine(blockers, p, q):
 
 
 def _x64():
-    from jaxsoccer.conformance import x64
+    from jaxsoccer.conformance.precision import x64
 
     return x64()
 
@@ -548,7 +575,7 @@ def test_vmap_random_worlds_in_bounds_and_single_trace(obs):
 
 
 def test_float64_matches_reference():
-    from jaxsoccer.conformance import x64
+    from jaxsoccer.conformance.precision import x64
 
     ball = ballat(32.0, 11.0, 0.5, -0.5)
     with x64():
@@ -566,14 +593,24 @@ def _recs_of(world, lay):
     W = jax.tree_util.tree_map(np.asarray, world)
     recs = []
     for i in range(lay.num_players):
-        p = player(*map(float, W.pos[i]), *map(float, W.vel[i]), float(W.body[i]), float(W.stamina[i]), on=bool(W.enabled[i]), frozen=bool(W.tackle_cycles[i] > 0), cball=bool(W.coll_ball[i]), cplayer=bool(W.coll_player[i]), cpost=bool(W.coll_post[i]))
+        p = player(
+            *map(float, W.pos[i]),
+            *map(float, W.vel[i]),
+            float(W.body[i]),
+            float(W.stamina[i]),
+            on=bool(W.enabled[i]),
+            frozen=bool(W.tackle_cycles[i] > 0),
+            cball=bool(W.coll_ball[i]),
+            cplayer=bool(W.coll_player[i]),
+            cpost=bool(W.coll_post[i]),
+        )
         p["side"], p["unum"] = lay.side[i], lay.unum[i]
         recs.append(p)
     return recs, ballat(*map(float, W.ball_pos), *map(float, W.ball_vel))
 
 
 def test_observe_env_state():
-    from jaxsoccer import referee
+    from jaxsoccer.game import referee
 
     lay = make_layout(MIXED)
     state = jax.jit(lambda k: referee.new_state(k, EnvParams(), lay))(jax.random.PRNGKey(3))
@@ -612,7 +649,7 @@ def test_traced_slot_needs_static_team_sizes():
 
 
 def test_traced_slot_equal_team_sizes_and_faithful_flag():
-    from jaxsoccer.state import EnvState, EpisodeStats, RewardMemory
+    from jaxsoccer.game.state import EnvState, EpisodeStats, RewardMemory
 
     # one offense and one defense agent in a 2v2: a traced slot needs no team= (equal sizes)
     cfg = EnvConfig(offense_agents=1, offense_npcs=1, defense_agents=1, defense_npcs=1, obs="low_level", faithful_defense_low_level=True)

@@ -6,6 +6,7 @@ with a SyncVectorEnv of the single adapter.
 Compiled functions are cached per env config inside the adapter module, so every test of a config
 after the first reuses its programs. A representative subset of ids x action modes runs by
 default; the full matrix is marked slow."""
+
 import os
 import warnings
 
@@ -19,8 +20,8 @@ from gymnasium.utils.env_checker import check_env
 from gymnasium.vector import AutoresetMode, SyncVectorEnv
 from gymnasium.vector.utils import batch_space
 
-import jaxsoccer
-from jaxsoccer.params import ACTION_MODES
+from jaxsoccer.game.params import ACTION_MODES
+from jaxsoccer.util.xla import compiler_options
 from jaxsoccer.wrappers import gymnasium as jg
 from jaxsoccer.wrappers.gymnasium import GYM_SCENARIOS, JaxSoccerGymEnv, JaxSoccerVectorEnv, gym_id
 
@@ -37,8 +38,7 @@ def _check(env):
 
 
 DEFAULT_CHECKS = [("1v0", {}), ("1v0", {"actions": "low_level"}), ("1v0", {"obs": "pixels"})]
-FULL_CHECKS = [(s, {"actions": a}) for s in GYM_SCENARIOS for a in ACTION_MODES] + \
-              [(s, {"obs": o}) for s in GYM_SCENARIOS for o in ("low_level", "pixels")]
+FULL_CHECKS = [(s, {"actions": a}) for s in GYM_SCENARIOS for a in ACTION_MODES] + [(s, {"obs": o}) for s in GYM_SCENARIOS for o in ("low_level", "pixels")]
 
 
 @pytest.mark.parametrize("scenario,kw", DEFAULT_CHECKS, ids=[f"{s}-{kw}" for s, kw in DEFAULT_CHECKS])
@@ -104,7 +104,7 @@ def test_bad_actions_raise_value_errors():
 
 def _pure_rollout(env, params, seed, actions):
     """The same episode driven directly by the functional env and the documented key chain."""
-    opts = jg.compiler_options() or None
+    opts = compiler_options() or None
     key = jg.initial_key(seed)
     key, k = jax.random.split(key)
     obs0, st = jax.jit(env.reset, compiler_options=opts)(k, params)
@@ -164,8 +164,7 @@ VKW = {"frames_per_trial": 25}  # short trials: truncations and resets within a 
 
 
 def _sync(n=N, **kw):
-    return SyncVectorEnv([lambda: JaxSoccerGymEnv("1v0", **kw) for _ in range(n)],
-                         autoreset_mode=AutoresetMode.SAME_STEP)
+    return SyncVectorEnv([lambda: JaxSoccerGymEnv("1v0", **kw) for _ in range(n)], autoreset_mode=AutoresetMode.SAME_STEP)
 
 
 def test_vector_spaces_and_metadata():
@@ -206,7 +205,7 @@ def test_vector_rollout_equals_sync_vector_env():
     _assert_infos_equal(i1, i2)
     rng = np.random.default_rng(0)
     ends = 0
-    for t in range(60):
+    for _t in range(60):
         a = rng.integers(0, 7, N)
         r1, r2 = vec.step(a), sync.step(a)
         for x, y in zip(r1[:4], r2[:4]):
@@ -221,8 +220,7 @@ def test_vector_final_obs_convention():
     vec = JaxSoccerVectorEnv("1v0", num_envs=N, **VKW)
     obs, _ = vec.reset(seed=0)
     seen = False
-    for t in range(30):
-        prev = obs
+    for _t in range(30):
         obs, r, term, trunc, infos = vec.step(np.zeros(N, np.int64))
         done = term | trunc
         if not done.any():

@@ -1,17 +1,19 @@
-"""Scripted players (jaxsoccer.npc): jit / vmap contract, agent slots, styles, and a short batched
+"""Scripted players (jaxsoccer.game.scripted): jit / vmap contract, agent slots, styles, and a short batched
 all-NPC 1v1 run that produces goals and captures."""
+
 import chex
-import jax.numpy as jnp
 import jax
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from benchmarks.npc_baselines import make_game, wilson
-from jaxsoccer import npc
+from benchmarks.npc_baselines import make_game
 from jaxsoccer import physics as ph
-from jaxsoccer import referee
-from jaxsoccer.params import EnvConfig, EnvParams, make_layout
-from jaxsoccer.state import CAPTURED_BY_DEFENSE, GOAL, IN_GAME
+from jaxsoccer.game import referee
+from jaxsoccer.game import scripted as npc
+from jaxsoccer.game.params import EnvConfig, EnvParams, make_layout
+from jaxsoccer.game.state import CAPTURED_BY_DEFENSE, GOAL, IN_GAME
+from jaxsoccer.util.stats import wilson_interval
 
 PARAMS = EnvParams()
 
@@ -71,7 +73,7 @@ def test_short_batched_1v1_run_scores_and_captures(game_1v1):
     s = init_b(jax.random.split(jax.random.PRNGKey(7), B))
     key = jax.random.PRNGKey(8)
     statuses = []
-    for t in range(T):
+    for _t in range(T):
         key, k = jax.random.split(key)
         s, status, _ = step_b(s, jax.random.split(k, B))
         statuses.append(np.asarray(status))
@@ -93,7 +95,7 @@ def test_npc_memory_keeps_pending_kick_and_recovery_flag():
 
 
 def test_wilson_interval():
-    lo, hi = wilson(800, 1000)
+    lo, hi = wilson_interval(800, 1000)
     assert lo < 0.8 < hi and abs((hi - lo) - 0.0496) < 0.002
 
 
@@ -123,7 +125,9 @@ def _records(name):
     return [json.loads(line) for line in open(path)]
 
 
-@pytest.mark.parametrize("fname,episode,start,checks", [("high_level_1v1_npc_goalie.jsonl", 0, 115, (117, 119, 121)), ("low_level_1v1_npc_goalie.jsonl", 0, 75, (77, 79, 81))])
+@pytest.mark.parametrize(
+    "fname,episode,start,checks", [("high_level_1v1_npc_goalie.jsonl", 0, 115, (117, 119, 121)), ("low_level_1v1_npc_goalie.jsonl", 0, 75, (77, 79, 81))]
+)
 def test_goalie_follows_recorded_hfo_goalie(fname, episode, start, checks):
     """Replays a shot recorded from the real HFO (agent2d goalie, 1v1): from the recorded state
     after the kick our goalie (noise off) must move like the real one (a lateral back-dash slide
@@ -140,14 +144,20 @@ def test_goalie_follows_recorded_hfo_goalie(fname, episode, start, checks):
     lay = make_layout(EnvConfig(offense_agents=0, offense_npcs=1, defense_npcs=1))
     side, unum, goalie, _ = lay.arrays()
     w = ph.new_world(2, side=side, unum=unum, goalie=goalie, dtype=np.float32)
-    w = ph.place(w, np.array([[a["x"], a["y"]], [g["x"], g["y"]]], np.float32), ball_pos=np.array([r0["ball"]["x"], r0["ball"]["y"]], np.float32), ball_vel=np.array([r0["ball"]["vx"], r0["ball"]["vy"]], np.float32), body=np.radians([a["body_deg"], g["body_deg"]]).astype(np.float32))
+    w = ph.place(
+        w,
+        np.array([[a["x"], a["y"]], [g["x"], g["y"]]], np.float32),
+        ball_pos=np.array([r0["ball"]["x"], r0["ball"]["y"]], np.float32),
+        ball_vel=np.array([r0["ball"]["vx"], r0["ball"]["vy"]], np.float32),
+        body=np.radians([a["body_deg"], g["body_deg"]]).astype(np.float32),
+    )
     w = w.replace(vel=np.array([[a["vx"], a["vy"]], [g["vx"], g["vy"]]], np.float32))
 
     @jax.jit
     def step(w):
-        from jaxsoccer import skills as sk
+        from jaxsoccer import behaviours as sk
 
-        c = npc.goalie(sk.SkillContext.create(w, PARAMS, lay), 1)
+        c = sk.goalie(sk.SkillContext.create(w, PARAMS, lay), 1)
         cmds = ph.Commands.make(np.array([0, 0]), 0.0, 0.0, dtype=np.float32)
         cmds = cmds.replace(kind=cmds.kind.at[1].set(c.kind), power=cmds.power.at[1].set(c.power), angle=cmds.angle.at[1].set(c.angle))
         return ph.step(w, cmds, PARAMS.physics)
@@ -164,7 +174,7 @@ def test_sparse_onball_planning_equals_dense():
     """sparse_cond runs the on-ball planners only where a scripted player has the ball; the
     commands must equal the dense computation exactly, over a batch of mid-game states."""
     import jaxsoccer
-    from jaxsoccer import npc as npc_mod
+    from jaxsoccer.game import scripted as npc_mod
 
     env, params = jaxsoccer.make("2v1", offense_on_ball=1)  # the scripted teammate (unum 7) starts on the ball
     keys = jax.random.split(jax.random.PRNGKey(5), 32)

@@ -3,6 +3,7 @@
 Every check runs in a process with exactly 2 CPU devices: this one when it has them (``import
 jaxsoccer`` splits the CPU into one device per core), else a subprocess started with
 ``XLA_FLAGS=--xla_force_host_platform_device_count=2`` (so a 1-core CI machine tests it too)."""
+
 import os
 import re
 import subprocess
@@ -16,9 +17,9 @@ import numpy as np  # noqa: E402
 import pytest  # noqa: E402
 
 import jaxsoccer  # noqa: E402
-from jaxsoccer import config as C  # noqa: E402
-from jaxsoccer import parallel  # noqa: E402
+from jaxsoccer.algos import config as C  # noqa: E402
 from jaxsoccer.algos.loop import make_train  # noqa: E402
+from jaxsoccer.util import parallel  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 SMOKE = os.path.join(HERE, "..", "configs", "smoke_probe.yaml")
@@ -29,11 +30,9 @@ def _on_two_devices(check):
         check()
         return
     flags = re.sub(r"--xla_force_host_platform_device_count=\S+", "", os.environ.get("XLA_FLAGS", ""))
-    env = dict(os.environ, JAX_PLATFORMS="cpu",
-               XLA_FLAGS=(flags + " --xla_force_host_platform_device_count=2").strip())
+    env = dict(os.environ, JAX_PLATFORMS="cpu", XLA_FLAGS=(flags + " --xla_force_host_platform_device_count=2").strip())
     code = f"import sys; sys.path.insert(0, {HERE!r}); import test_parallel as t; t.{check.__name__}()"
-    p = subprocess.run([sys.executable, "-c", code], cwd=os.path.dirname(HERE), env=env, capture_output=True,
-                       text=True, timeout=600)
+    p = subprocess.run([sys.executable, "-c", code], cwd=os.path.dirname(HERE), env=env, capture_output=True, text=True, timeout=600)
     assert p.returncode == 0, p.stdout[-3000:] + p.stderr[-5000:]
 
 

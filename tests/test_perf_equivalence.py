@@ -1,13 +1,14 @@
-"""The planners' fast reach test (:func:`jaxsoccer.skills.ray_reach`, laid out for XLA's CPU
+"""The planners' fast reach test (:func:`jaxsoccer.behaviours.ray_reach`, laid out for XLA's CPU
 loops) against its original, straightforward layout: element for element the same arithmetic, so
 the results must be identical on random inputs (players, paths, masks, goalie flags)."""
+
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxsoccer import skills
-from jaxsoccer.skills import COS12, PEN_HW, PEN_X, Kin, dash_dist
+from jaxsoccer import behaviours as skills
+from jaxsoccer.behaviours import COS12, PEN_HW, PEN_X, Kin, dash_dist
 
 
 # the layout before the optimisation: (J, S, N, Q) with the players' axis minor
@@ -57,10 +58,15 @@ def ray_reach_reference(kin: Kin, q_valid, q_goalie, origin, u, t, n, step_mask,
 def _inputs(seed, Q=4, J=7, S=3, N=12):
     r = np.random.default_rng(seed)
     f = lambda *s: jnp.asarray(r.uniform(-1, 1, s), jnp.float32)
-    kin = Kin.create(pos=jnp.asarray(r.uniform([0, -30], [52, 30], (Q, 2)), jnp.float32), vel=0.5 * f(Q, 2),
-                     body=jnp.asarray(r.uniform(-np.pi, np.pi, Q), jnp.float32),
-                     acc=jnp.full((Q,), 0.6, jnp.float32) * (1 + 0.2 * f(Q)), decay=jnp.full((Q,), 0.4, jnp.float32),
-                     inertia=jnp.full((Q,), 5.0, jnp.float32), back_ok=jnp.asarray(r.uniform(size=Q) < 0.3))
+    kin = Kin.create(
+        pos=jnp.asarray(r.uniform([0, -30], [52, 30], (Q, 2)), jnp.float32),
+        vel=0.5 * f(Q, 2),
+        body=jnp.asarray(r.uniform(-np.pi, np.pi, Q), jnp.float32),
+        acc=jnp.full((Q,), 0.6, jnp.float32) * (1 + 0.2 * f(Q)),
+        decay=jnp.full((Q,), 0.4, jnp.float32),
+        inertia=jnp.full((Q,), 5.0, jnp.float32),
+        back_ok=jnp.asarray(r.uniform(size=Q) < 0.3),
+    )
     q_valid = jnp.asarray(r.uniform(size=Q) < 0.9)
     q_goalie = jnp.zeros((Q,), bool).at[0].set(True)
     origin = jnp.asarray(r.uniform([20, -20], [50, 20]), jnp.float32)
@@ -68,7 +74,7 @@ def _inputs(seed, Q=4, J=7, S=3, N=12):
     u = jnp.asarray(np.stack([np.cos(ang), np.sin(ang)], 1), jnp.float32)
     n = jnp.arange(1, N + 1, dtype=jnp.float32)
     speed = jnp.asarray(r.uniform(0.5, 3.0, (J, S)), jnp.float32)
-    t = speed[..., None] * (1 - 0.94 ** n) / (1 - 0.94)
+    t = speed[..., None] * (1 - 0.94**n) / (1 - 0.94)
     mask = jnp.asarray(r.uniform(size=(J, S, N)) < 0.8)
     return kin, q_valid, q_goalie, origin, u, t, n, mask
 

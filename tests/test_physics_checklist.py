@@ -3,15 +3,15 @@
 All cases: type-0 players, noise off (no key), full stamina, body angle 0, unless stated.
 Runs in float32 by default and in float64 under JAX_ENABLE_X64=1 (tolerances adapt).
 """
+
 import math
 
 import jax
 import jax.numpy as jnp
 import numpy as np
-import pytest
 
 from jaxsoccer import physics as ph
-from jaxsoccer.referee import goal_crossed
+from jaxsoccer.game.referee import goal_crossed
 
 X64 = jax.config.jax_enable_x64
 TOL = 1e-9 if X64 else 2e-5  # metres / m per cycle
@@ -58,7 +58,6 @@ def test_02_second_dash():
 
 def test_03_terminal_dash_speed():
     w = world(1, [[0.0, 0.0]])
-    prev = None
     for i in range(101):
         x0 = w.pos[0, 0]
         w = STEP(w, cmd(ph.DASH, 100.0), P15)

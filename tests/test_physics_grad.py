@@ -5,12 +5,13 @@ sit away from the kinks (kick power 80, not 100 where the 2.7 clamp binds; dash 
 continuous setting dash_angle_step = 0). A float32 check asserts that no gradient is NaN, even at
 zero velocity and exact overlap.
 """
+
 import jax
 import jax.numpy as jnp
 import numpy as np
 
 from jaxsoccer import physics as ph
-from jaxsoccer.conformance import x64
+from jaxsoccer.conformance.precision import x64
 
 
 def _fd(f, x, h):
@@ -119,6 +120,7 @@ def test_no_nan_gradients_at_rest_and_overlap():
 
     g = jax.jit(jax.grad(f))(jnp.array([10.0, -3.0, 50.0, 30.0], jnp.float32))
     assert np.all(np.isfinite(np.asarray(g)))
+
     # and with the noise model on
     def fk(x):
         w = ph.new_world(2, params=ph.PhysicsParams())

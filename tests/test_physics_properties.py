@@ -1,4 +1,5 @@
 """Property tests (hypothesis) for physics.step invariants, plus jit / vmap / validation checks."""
+
 import chex
 import jax
 import jax.numpy as jnp
@@ -151,7 +152,15 @@ def test_vmap_over_params():
 
 @pytest.mark.parametrize(
     "field,value",
-    [("player_decay", -0.1), ("ball_decay", 1.5), ("player_size", 0.0), ("ball_speed_max", 0.0), ("kickable_margin", -1.0), ("catch_probability", 2.0), ("dash_angle_step", -45.0)],
+    [
+        ("player_decay", -0.1),
+        ("ball_decay", 1.5),
+        ("player_size", 0.0),
+        ("ball_speed_max", 0.0),
+        ("kickable_margin", -1.0),
+        ("catch_probability", 2.0),
+        ("dash_angle_step", -45.0),
+    ],
 )
 def test_params_validation_names_field_and_range(field, value):
     with pytest.raises(ValueError) as e:

@@ -4,6 +4,7 @@ The renderer's geometry (metres to pixels, disc sizes, grey levels, draw order),
 mode inside the jitted step, the space-to-depth convolution against XLA's convolution (values and
 gradients), and one short pixel DQN chunk through the training loop.
 """
+
 import os
 
 import jax
@@ -12,10 +13,11 @@ import numpy as np
 import pytest
 
 import jaxsoccer
-from jaxsoccer import config as C
-from jaxsoccer import field, pixels
+from jaxsoccer.algos import config as C
 from jaxsoccer.algos import networks
 from jaxsoccer.algos.loop import make_train
+from jaxsoccer.render import pixels
+from jaxsoccer.sim import field
 
 os.environ.setdefault("JAXSOCCER_XLA_OPT_LEVEL", "1")
 
@@ -27,8 +29,7 @@ def _frame(ball, pos, side, enabled=None):
 
 
 def test_metres_map_to_pixels_as_documented():
-    np.testing.assert_allclose(np.asarray(pixels.to_pixels(jnp.array([[0.0, -34.0], [52.5, 34.0], [26.25, 0.0]]))),
-                               [[0, 0], [83, 83], [41.5, 41.5]], atol=1e-5)
+    np.testing.assert_allclose(np.asarray(pixels.to_pixels(jnp.array([[0.0, -34.0], [52.5, 34.0], [26.25, 0.0]]))), [[0, 0], [83, 83], [41.5, 41.5]], atol=1e-5)
     bg = pixels.background()
     assert bg.shape == (84, 84) and bg.dtype == np.uint8
     assert set(np.unique(bg)) == {0, pixels.LINE}
@@ -46,8 +47,7 @@ def test_players_and_ball_are_discs_of_their_own_levels():
         return [col / pixels.X_SCALE, row / pixels.Y_SCALE - field.HALF_WIDTH]
 
     img = _frame(metres(40, 10), [metres(20, 30), metres(60, 50)], [1, -1])
-    for (c, r), level, radius in (((20, 30), pixels.OFFENSE, 1.5), ((60, 50), pixels.DEFENSE, 1.5),
-                                  ((40, 10), pixels.BALL, 1.0)):
+    for (c, r), level, radius in (((20, 30), pixels.OFFENSE, 1.5), ((60, 50), pixels.DEFENSE, 1.5), ((40, 10), pixels.BALL, 1.0)):
         pc, pr = np.asarray(pixels.to_pixels(jnp.asarray(metres(c, r), jnp.float32)))
         assert abs(pc - c) < 1e-3 and abs(pr - r) < 1e-3
         rows, cols = np.arange(84, dtype=np.float32)[:, None], np.arange(84, dtype=np.float32)[None]
@@ -77,9 +77,10 @@ def test_pixel_env_observations_are_the_rendered_world():
         assert np.any(o[i, 0] == pixels.OFFENSE) and np.any(o[i, 0] == pixels.DEFENSE) and np.any(o[i, 0] == pixels.BALL)
 
 
-@pytest.mark.parametrize("shape,feat,ker,stride", [((2, 84, 84, 4), 16, 8, 4), ((2, 20, 20, 16), 32, 4, 2),
-                                                    ((2, 9, 9, 32), 8, 3, 1), ((2, 23, 21, 3), 5, 8, 4),
-                                                    ((2, 11, 11, 2), 4, 3, 2)])
+@pytest.mark.parametrize(
+    "shape,feat,ker,stride",
+    [((2, 84, 84, 4), 16, 8, 4), ((2, 20, 20, 16), 32, 4, 2), ((2, 9, 9, 32), 8, 3, 1), ((2, 23, 21, 3), 5, 8, 4), ((2, 11, 11, 2), 4, 3, 2)],
+)
 def test_space_to_depth_convolution_equals_xla_convolution(shape, feat, ker, stride):
     """Values and both gradients, including sizes that do not divide by the stride and a kernel
     that is not a multiple of the stride (the lax fallback)."""
@@ -117,9 +118,18 @@ def test_nature_and_small_cnn_q_networks_on_frame_stacks():
 
 
 def test_pixel_dqn_chunk_trains_from_uint8_frames():
-    cfg = C.load_config(os.path.join(os.path.dirname(__file__), "..", "configs", "dqn_pixels_1v0.yaml"),
-                        ["train.num_envs=4", "algo.buffer_size=512", "algo.learning_starts=64", "algo.batch_size=8",
-                         "train.chunk_env_steps=192", "train.total_env_steps=384", "train.eval_episodes=4"])
+    cfg = C.load_config(
+        os.path.join(os.path.dirname(__file__), "..", "configs", "dqn_pixels_1v0.yaml"),
+        [
+            "train.num_envs=4",
+            "algo.buffer_size=512",
+            "algo.learning_starts=64",
+            "algo.batch_size=8",
+            "train.chunk_env_steps=192",
+            "train.total_env_steps=384",
+            "train.eval_episodes=4",
+        ],
+    )
     tr = make_train(cfg)
     assert tr.obs_shape == (84, 84)
     _, hp = tr.grid()

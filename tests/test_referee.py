@@ -1,15 +1,16 @@
 """HFO referee semantics on constructed states (spec hfo.md section 1): check order, the one-cycle
 out-of-bounds lag, the two-touch capture and the goalie's immediate capture, the time limits,
 spawn rules and the episode statistics."""
+
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from jaxsoccer import physics as ph
-from jaxsoccer import referee
-from jaxsoccer.params import EnvConfig, EnvParams
-from jaxsoccer.state import CAPTURED_BY_DEFENSE, GOAL, IN_GAME, OUT_OF_BOUNDS, OUT_OF_TIME
+from jaxsoccer.game import referee
+from jaxsoccer.game.params import EnvConfig, EnvParams
+from jaxsoccer.game.state import CAPTURED_BY_DEFENSE, GOAL, IN_GAME, OUT_OF_BOUNDS, OUT_OF_TIME
 
 CFG = EnvConfig(offense_agents=1, offense_npcs=1, defense_npcs=2)  # slots: l7, l11, r1 (goalie), r2
 LAY = CFG.layout()

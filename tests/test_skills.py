@@ -1,9 +1,10 @@
-"""Behaviour primitives and HFO behaviours (jaxsoccer.skills) on hand-built worlds.
+"""Behaviour primitives and HFO behaviours (jaxsoccer.behaviours) on hand-built worlds.
 
 Each test builds a world, runs a behaviour for one player and the physics (deterministic unless
 stated), and checks the spec's intent: go_to arrives, intercept meets a rolling ball, smart_kick
 gives the requested ball velocity, the shot finder sees an empty goal and not a wall, passes,
 the goalie catches, MOVE goes home, and HFO's success flags (spec 4.5)."""
+
 import functools
 
 import jax
@@ -11,10 +12,9 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxsoccer import npc
+from jaxsoccer import behaviours as sk
 from jaxsoccer import physics as ph
-from jaxsoccer import skills as sk
-from jaxsoccer.params import EnvConfig, EnvParams, make_layout
+from jaxsoccer.game.params import EnvConfig, EnvParams, make_layout
 
 PARAMS = EnvParams()
 PP = PARAMS.physics
@@ -29,7 +29,13 @@ def world(lay, pos, ball, ball_vel=(0.0, 0.0), body=None, vel=None):
     side, unum, goalie, _ = lay.arrays()
     P = lay.num_players
     w = ph.new_world(P, side=side, unum=unum, goalie=goalie, params=PP, dtype=jnp.float32)
-    w = ph.place(w, jnp.asarray(pos, jnp.float32), ball_pos=jnp.asarray(ball, jnp.float32), ball_vel=jnp.asarray(ball_vel, jnp.float32), body=None if body is None else jnp.asarray(body, jnp.float32))
+    w = ph.place(
+        w,
+        jnp.asarray(pos, jnp.float32),
+        ball_pos=jnp.asarray(ball, jnp.float32),
+        ball_vel=jnp.asarray(ball_vel, jnp.float32),
+        body=None if body is None else jnp.asarray(body, jnp.float32),
+    )
     if vel is not None:
         w = w.replace(vel=jnp.asarray(vel, jnp.float32))
     return w
@@ -47,7 +53,11 @@ def stepper(lay, behaviour, key_noise=False):
     def f(w, key=None):
         c = behaviour(ctx_of(lay, w))
         P = lay.num_players
-        cmds = ph.Commands.make(jnp.zeros((P,), jnp.int32).at[c_slot(behaviour)].set(c.kind), jnp.zeros((P,)).at[c_slot(behaviour)].set(c.power), jnp.zeros((P,)).at[c_slot(behaviour)].set(c.angle))
+        cmds = ph.Commands.make(
+            jnp.zeros((P,), jnp.int32).at[c_slot(behaviour)].set(c.kind),
+            jnp.zeros((P,)).at[c_slot(behaviour)].set(c.power),
+            jnp.zeros((P,)).at[c_slot(behaviour)].set(c.angle),
+        )
         return ph.step(w, cmds, PP, key), c
 
     return f
@@ -223,7 +233,7 @@ def test_pass_evaluation_and_pass_to():
 def test_goalie_catches_rolling_ball():
     lay = layout(1, 1)
     w = world(lay, [[30.0, 10.0], [50.0, 0.5]], [40.0, 0.0], ball_vel=[1.3, 0.05], body=[0.0, 1.57])
-    f = stepper(lay, with_slot(lambda c: npc.goalie(c, 1), 1))
+    f = stepper(lay, with_slot(lambda c: sk.goalie(c, 1), 1))
     caught = False
     for _ in range(20):
         w, cmd = f(w)
@@ -236,7 +246,7 @@ def test_goalie_catches_rolling_ball():
 def test_goalie_positions_between_ball_and_goal():
     lay = layout(1, 1)
     w = world(lay, [[20.0, -20.0], [52.5, 0.0]], [21.0, -20.0], body=[0.0, 3.0])
-    tgt = jax.jit(lambda w: npc.goalie_position(ctx_of(lay, w), 1))(w)
+    tgt = jax.jit(lambda w: sk.goalie_position(ctx_of(lay, w), 1))(w)
     # own frame of the defense: x' = -49.8, y' on the ball side (world y < 0 -> own y' > 0)
     assert abs(float(tgt[0]) + 49.8) < 1e-4 and 0 < float(tgt[1]) <= 6.51
 

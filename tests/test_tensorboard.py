@@ -1,5 +1,6 @@
 """TensorBoard logging of the training CLI: the metrics.csv scalars as events when tensorboardX
 is installed (one event folder per grid point and seed), one info line and nothing else when not."""
+
 import glob
 import os
 import struct
@@ -23,8 +24,8 @@ def _scalars(folder):
         data = open(path, "rb").read()
         i = 0
         while i < len(data):
-            (n,) = struct.unpack("<Q", data[i:i + 8])
-            ev = event_pb2.Event.FromString(data[i + 12:i + 12 + n])
+            (n,) = struct.unpack("<Q", data[i : i + 8])
+            ev = event_pb2.Event.FromString(data[i + 12 : i + 12 + n])
             i += 12 + n + 4
             for v in ev.summary.value:
                 out.setdefault(v.tag, []).append((ev.step, v.simple_value))
@@ -34,8 +35,7 @@ def _scalars(folder):
 def test_training_writes_tensorboard_events(tmp_path):
     pytest.importorskip("tensorboardX")
     out = str(tmp_path / "run")
-    assert train.main(["--config", os.path.join(ROOT, "configs", "smoke_probe.yaml"), "--out", out, "--no-progress",
-                       "--set", "train.eval_episodes=8"]) == 0
+    assert train.main(["--config", os.path.join(ROOT, "configs", "smoke_probe.yaml"), "--out", out, "--no-progress", "--set", "train.eval_episodes=8"]) == 0
     assert sorted(os.listdir(os.path.join(out, "tensorboard"))) == ["p0_s0", "p0_s1"]  # 2 seeds
     rows = train.read_metrics_csv(os.path.join(out, "metrics.csv"), 10**9)
     for s in (0, 1):

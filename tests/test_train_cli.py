@@ -1,4 +1,5 @@
 """The training and evaluation CLIs, end to end on a probe MDP with a tiny budget."""
+
 import json
 import os
 import subprocess
@@ -7,7 +8,7 @@ import sys
 import pytest
 import yaml
 
-from jaxsoccer import config as C
+from jaxsoccer.algos import config as C
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
 SMOKE = os.path.join(ROOT, "configs", "smoke_probe.yaml")
@@ -24,8 +25,7 @@ def cli_env(tmp_path_factory):
 
 
 def _run(args, env, cwd=ROOT):
-    return subprocess.run([sys.executable, "-m"] + args, env=env, cwd=cwd, capture_output=True, text=True,
-                          timeout=300)
+    return subprocess.run([sys.executable, "-m"] + args, env=env, cwd=cwd, capture_output=True, text=True, timeout=300)
 
 
 @pytest.fixture(scope="module")
@@ -39,8 +39,7 @@ def smoke_run(tmp_path_factory, cli_env):
 def test_smoke_run_writes_every_artifact(smoke_run):
     out, p = smoke_run
     names = set(os.listdir(out))
-    assert {"config.yaml", "metrics.csv", "checkpoints", "policy.msgpack", "policy.json", "eval.json",
-            "learning_curve.png", "run.json"} <= names
+    assert {"config.yaml", "metrics.csv", "checkpoints", "policy.msgpack", "policy.json", "eval.json", "learning_curve.png", "run.json"} <= names
     assert not [n for n in names if n.startswith(".tmp")]  # atomic writes leave no temp files
     cfg = C.load_config(SMOKE)
     assert C.load_config(os.path.join(out, "config.yaml")) == cfg  # the resolved config
@@ -77,8 +76,7 @@ def test_config_errors_are_clean(tmp_path, cli_env):
     assert p.returncode == 2 and "config file not found" in p.stderr and "Traceback" not in p.stderr
     p = _run(["jaxsoccer.train", "--config", SMOKE, "--set", "algo.gamma=7", "--out", str(tmp_path / "o")], cli_env)
     assert p.returncode == 2 and "algo.gamma: got 7.0" in p.stderr and "Traceback" not in p.stderr
-    p = _run(["jaxsoccer.train", "--config", SMOKE, "--set", "env.scenario=probe/nope", "--out", str(tmp_path / "o2")],
-             cli_env)
+    p = _run(["jaxsoccer.train", "--config", SMOKE, "--set", "env.scenario=probe/nope", "--out", str(tmp_path / "o2")], cli_env)
     assert p.returncode == 2 and "unknown scenario 'probe/nope'" in p.stderr and "Traceback" not in p.stderr
     p = _run(["jaxsoccer.evaluate", "--run", str(tmp_path)], cli_env)
     assert p.returncode == 2 and "holds no saved policy" in p.stderr and "Traceback" not in p.stderr
@@ -95,8 +93,7 @@ def test_evaluate_cli_reevaluates_saved_policy(smoke_run, cli_env, tmp_path):
     assert {"goal_rate", "goal_rate_ci95", "episodes", "status_counts"} <= set(ev)
     assert ev["eval_epsilon"] == 0.0
     # epsilon-greedy evaluation: with epsilon 1 every action is a uniformly random legal one
-    p = _run(["jaxsoccer.evaluate", "--run", out, "--episodes", "200", "--epsilon", "1", "--output",
-              str(tmp_path / "rand.json")], cli_env)
+    p = _run(["jaxsoccer.evaluate", "--run", out, "--episodes", "200", "--epsilon", "1", "--output", str(tmp_path / "rand.json")], cli_env)
     assert p.returncode == 0, p.stderr
     rand = json.loads(p.stdout)
     assert rand["eval_epsilon"] == 1.0 and "epsilon-greedy, epsilon 1" in p.stderr

@@ -1,6 +1,7 @@
 """The renderer and ``python -m jaxsoccer.viz``: frames show what they should, GIFs are written
 atomically with more than one frame, ``--scenario`` and ``--run`` both work, and a run of a
 probe MDP (no pitch) is refused with a clear message."""
+
 import json
 import os
 
@@ -11,8 +12,9 @@ import pytest
 from PIL import Image
 
 from jaxsoccer import physics as ph
-from jaxsoccer import render, viz
-from jaxsoccer.state import GOAL
+from jaxsoccer import viz
+from jaxsoccer.game.state import GOAL
+from jaxsoccer.render import frame as render
 
 ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), ".."))
 
@@ -45,7 +47,7 @@ def test_render_state_draws_teams_ball_lines_and_status():
     goal = img[r0:r1, c0:c1].astype(int)
     (r2, c2), (r3, c3) = _px(52.6, 12.0), _px(54.4, 26.0)
     assert goal.mean() > img[r2:r3, c2:c3].astype(int).mean() + 20  # the net: brighter than the grass beside it
-    bar = img[h - render.BAR:]
+    bar = img[h - render.BAR :]
     assert (np.abs(bar.astype(int) - render.STATUS_COLOURS[GOAL]).sum(-1) < 30).any()  # the Goal status, green
     assert render.render_state(w, scale=0.5).shape == (*render.frame_size(0.5), 3)
     with pytest.raises(ValueError, match="one game"):
@@ -58,6 +60,7 @@ def test_render_episode_is_atomic(tmp_path, monkeypatch):
     render.render_episode(frames, path, fps=5)
     with Image.open(path) as im:
         assert im.n_frames == 3
+
     def boom(*a, **k):
         raise RuntimeError("disk full")
 
@@ -76,8 +79,7 @@ def _gif_frames(path):
 
 def test_viz_scenario_writes_a_gif(tmp_path, capsys):
     out = str(tmp_path / "npc.gif")
-    rc = viz.main(["--scenario", "1v0", "--policy", "npc", "--out", out, "--max-steps", "25", "--hold", "0.3",
-                   "--scale", "0.5"])
+    rc = viz.main(["--scenario", "1v0", "--policy", "npc", "--out", out, "--max-steps", "25", "--hold", "0.3", "--scale", "0.5"])
     assert rc == 0
     n, size = _gif_frames(out)
     h, w = render.frame_size(0.5)
@@ -91,18 +93,17 @@ def test_viz_scenario_writes_a_gif(tmp_path, capsys):
 def _fake_run(config, out, sets=()):
     """A run folder as python -m jaxsoccer.train leaves it (policy.msgpack + policy.json), with
     zero-filled (untrained) parameters, so that --run is tested without a training run."""
-    from jaxsoccer import checkpoint
-    from jaxsoccer import config as C
+    from jaxsoccer.algos import config as C
     from jaxsoccer.algos.loop import make_train
     from jaxsoccer.evaluate import policy_template
+    from jaxsoccer.util import checkpoint
 
     cfg = C.load_config(os.path.join(ROOT, "configs", config), list(sets))
     trainer = make_train(cfg)
     points, _ = trainer.grid()
     os.makedirs(out, exist_ok=True)
     checkpoint.save(os.path.join(out, "policy.msgpack"), policy_template(trainer, len(points), cfg.train.seeds))
-    meta = {"format": "jaxsoccer-policy-1", "learner": cfg.algo.name, "config": C.to_dict(cfg), "grid_points": points,
-            "seeds": cfg.train.seeds}
+    meta = {"format": "jaxsoccer-policy-1", "learner": cfg.algo.name, "config": C.to_dict(cfg), "grid_points": points, "seeds": cfg.train.seeds}
     with open(os.path.join(out, "policy.json"), "w") as fh:
         json.dump(meta, fh)
     return out
@@ -131,10 +132,15 @@ def test_viz_run_of_a_real_training_run(tmp_path):
     from jaxsoccer import train
 
     run = str(tmp_path / "run")
-    sets = ["train.total_env_steps=256", "train.chunk_env_steps=128", "train.num_envs=4", "algo.learning_starts=64",
-            "train.eval_episodes=2", "train.eval_max_steps=50"]
-    assert train.main(["--config", os.path.join(ROOT, "configs", "smoke.yaml"), "--out", run, "--no-progress"]
-                      + [a for s in sets for a in ("--set", s)]) == 0
+    sets = [
+        "train.total_env_steps=256",
+        "train.chunk_env_steps=128",
+        "train.num_envs=4",
+        "algo.learning_starts=64",
+        "train.eval_episodes=2",
+        "train.eval_max_steps=50",
+    ]
+    assert train.main(["--config", os.path.join(ROOT, "configs", "smoke.yaml"), "--out", run, "--no-progress"] + [a for s in sets for a in ("--set", s)]) == 0
     out = str(tmp_path / "run.gif")
     assert viz.main(["--run", run, "--out", out, "--max-steps", "30", "--episodes", "2", "--scale", "0.5"]) == 0
     assert _gif_frames(out)[0] > 1

@@ -24,10 +24,12 @@ rows read, its next-observation stack, flags and legal mask are those of the las
 crosses an episode end, so the success rings (whose committed episodes all end) need no extra
 bookkeeping. Uncorrected for the off-policy actions inside the window, as in Rainbow.
 """
+
 from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from flax import struct
 
 
@@ -95,8 +97,8 @@ def add(buf: ReplayBuffer, row: Transition) -> ReplayBuffer:
     # keep the old value alive; a scatter is not fused that way and stays in place.
     cols = jnp.arange(buf.data.reward.shape[1])
     data = jax.tree_util.tree_map(
-        lambda d, x: d.at[buf.ptr, cols].set(x.astype(d.dtype), unique_indices=True, indices_are_sorted=True,
-                                             mode="promise_in_bounds"), buf.data, row)
+        lambda d, x: d.at[buf.ptr, cols].set(x.astype(d.dtype), unique_indices=True, indices_are_sorted=True, mode="promise_in_bounds"), buf.data, row
+    )
     return ReplayBuffer(data=data, ptr=(buf.ptr + 1) % rows, size=jnp.minimum(buf.size + 1, rows))
 
 
@@ -138,14 +140,29 @@ def _batch(obs_at, field, age, k: int, n: int, gamma, valid_at) -> Batch:
     obs, nxt = _stacks(lambda back: obs_at(back, 0), next_obs(0), t(0), age, k)
     mask = field("mask", 0)
     if n == 1:
-        return Batch(obs=obs, action=field("action", 0), reward=field("reward", 0), next_obs=nxt,
-                     terminated=field("terminated", 0), truncated=field("truncated", 0),
-                     next_mask=field("next_mask", 0), mask=mask)
+        return Batch(
+            obs=obs,
+            action=field("action", 0),
+            reward=field("reward", 0),
+            next_obs=nxt,
+            terminated=field("terminated", 0),
+            truncated=field("truncated", 0),
+            next_mask=field("next_mask", 0),
+            mask=mask,
+        )
     reward, last, disc = _window(n, gamma, lambda j, name: field(name, j), valid_at)
     _, nxt = _stacks(lambda back: obs_at(back, last), next_obs(last), t(last), age + last, k)
-    return Batch(obs=obs, action=field("action", 0), reward=reward, next_obs=nxt,
-                 terminated=field("terminated", last), truncated=field("truncated", last),
-                 next_mask=field("next_mask", last), discount=disc, mask=mask)
+    return Batch(
+        obs=obs,
+        action=field("action", 0),
+        reward=reward,
+        next_obs=nxt,
+        terminated=field("terminated", last),
+        truncated=field("truncated", last),
+        next_mask=field("next_mask", last),
+        discount=disc,
+        mask=mask,
+    )
 
 
 def _at(x, index):
@@ -165,8 +182,15 @@ def gather(buf: ReplayBuffer, rows, cols, k: int = 1, age=None, n_step: int = 1,
     def row(fwd):
         return (rows + fwd) % r
 
-    return _batch(obs_at=lambda back, fwd: d.obs[(rows + fwd - back) % r, cols],
-                  field=lambda name, fwd: _at(getattr(d, name), lambda x: x[row(fwd), cols]), age=age, k=k, n=n_step, gamma=gamma, valid_at=lambda j: age + j < buf.size)
+    return _batch(
+        obs_at=lambda back, fwd: d.obs[(rows + fwd - back) % r, cols],
+        field=lambda name, fwd: _at(getattr(d, name), lambda x: x[row(fwd), cols]),
+        age=age,
+        k=k,
+        n=n_step,
+        gamma=gamma,
+        valid_at=lambda j: age + j < buf.size,
+    )
 
 
 def sample_indices(buf: ReplayBuffer, key, batch: int, k: int = 1):
@@ -204,8 +228,7 @@ def success_init(example: Transition, capacity_per_env: int) -> SuccessBuffer:
     if capacity_per_env < 1:
         raise ValueError(f"capacity_per_env must be >= 1, got {capacity_per_env}")
     e = example.reward.shape[0]
-    data = jax.tree_util.tree_map(
-        lambda x: jnp.zeros((x.shape[0], capacity_per_env) + x.shape[1:], x.dtype), example)
+    data = jax.tree_util.tree_map(lambda x: jnp.zeros((x.shape[0], capacity_per_env) + x.shape[1:], x.dtype), example)
     z = jnp.zeros((e,), jnp.int32)
     return SuccessBuffer(data=data, head=z, pending=z, size=z)
 
@@ -232,8 +255,6 @@ def success_total(sb: SuccessBuffer):
 
 def success_committed(sb: SuccessBuffer, env: int):
     """The committed transitions of one env, oldest first (host-side helper for tests/inspection)."""
-    import numpy as np
-
     c = sb.data.reward.shape[1]
     size, head = int(sb.size[env]), int(sb.head[env])
     idx = (np.arange(size) + head - size) % c
@@ -258,8 +279,15 @@ def success_sample(sb: SuccessBuffer, key, batch: int, k: int = 1, n_step: int =
     def at(fwd):
         return (pos + fwd) % c
 
-    return _batch(obs_at=lambda back, fwd: d.obs[env, (pos + fwd - back) % c, agent],
-                  field=lambda name, fwd: _at(getattr(d, name), lambda x: x[env, at(fwd), agent]), age=off, k=k, n=n_step, gamma=gamma, valid_at=lambda j: off + j < sb.size[env])
+    return _batch(
+        obs_at=lambda back, fwd: d.obs[env, (pos + fwd - back) % c, agent],
+        field=lambda name, fwd: _at(getattr(d, name), lambda x: x[env, at(fwd), agent]),
+        age=off,
+        k=k,
+        n=n_step,
+        gamma=gamma,
+        valid_at=lambda j: off + j < sb.size[env],
+    )
 
 
 def mix(key, main: Batch, success: Batch, prob, success_available) -> Batch:

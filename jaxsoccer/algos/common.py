@@ -1,8 +1,7 @@
 """Shared pieces of the learners: epsilon schedules, legal-action masking, Polyak/hard target
-updates, frame stacks, Huber loss and the Wilson score interval used in evaluation reports."""
-from __future__ import annotations
+updates, frame stacks, and the Huber loss."""
 
-import math
+from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
@@ -85,17 +84,6 @@ def stack_reset(obs, k: int):
 def stack_push(stack, obs):
     """Drop the oldest frame of ``stack (E, A, k, ...)`` and append ``obs (E, A, ...)`` as newest."""
     return jnp.concatenate([stack[:, :, 1:], obs[:, :, None]], axis=2)
-
-
-def wilson_interval(successes: int, n: int, z: float = 1.959963984540054):
-    """Wilson score interval (lo, hi) for a binomial proportion; (0, 1) when n == 0."""
-    if n <= 0:
-        return 0.0, 1.0
-    p = successes / n
-    denom = 1.0 + z * z / n
-    centre = (p + z * z / (2 * n)) / denom
-    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
-    return max(0.0, centre - half), min(1.0, centre + half)
 
 
 def bootstrap_discount(hp, batch):

@@ -17,6 +17,7 @@ Exploration: Gaussian or Ornstein-Uhlenbeck noise on the normalised output (OU s
 the runner, reset at episode starts), plus optional epsilon (uniform random output vector). The
 noisy output is clipped to [-1, 1] before it is executed and stored.
 """
+
 from __future__ import annotations
 
 from typing import Tuple
@@ -27,10 +28,10 @@ import numpy as np
 import optax
 from flax import struct
 
-from jaxsoccer import spaces
 from jaxsoccer.algos import common, networks
 from jaxsoccer.algos.buffer import Batch
 from jaxsoccer.algos.dqn import make_optimizer
+from jaxsoccer.game import spaces
 
 FORMS = ("continuous", "parameterised", "discrete")
 
@@ -58,8 +59,7 @@ def detect_form(space, requested: str) -> str:
     """The DDPG form for an action space (``requested`` 'auto' or one of :data:`FORMS`)."""
     if isinstance(space, spaces.Tuple):
         found = "parameterised"
-        if len(space.spaces) != 2 or not isinstance(space.spaces[0], spaces.Discrete) \
-                or not isinstance(space.spaces[1], spaces.Box):
+        if len(space.spaces) != 2 or not isinstance(space.spaces[0], spaces.Discrete) or not isinstance(space.spaces[1], spaces.Box):
             raise ValueError(f"parameterised DDPG needs Tuple(Discrete, Box), got {space!r}")
     elif isinstance(space, spaces.Box):
         found = "continuous"
@@ -107,10 +107,10 @@ class DDPG:
         self.inverting = (self.form == "parameterised") if ig is None else bool(ig)
         nd = 1 + len(self.obs_shape)
         a, c = algo.actor, algo.critic
-        self.actor = networks.Actor(out_dim=self.out_dim, input_ndim=nd, hidden=tuple(a.hidden),
-                                    squash=not self.inverting, act=a.activation, kinit=a.init, torso=a.torso)
-        self.critic = networks.Critic(input_ndim=nd, hidden=tuple(c.hidden), act=c.activation, kinit=c.init,
-                                      torso=c.torso)
+        self.actor = networks.Actor(
+            out_dim=self.out_dim, input_ndim=nd, hidden=tuple(a.hidden), squash=not self.inverting, act=a.activation, kinit=a.init, torso=a.torso
+        )
+        self.critic = networks.Critic(input_ndim=nd, hidden=tuple(c.hidden), act=c.activation, kinit=c.init, torso=c.torso)
         self.stored_action = jax.ShapeDtypeStruct((self.out_dim,), jnp.float32)
         self.noise_dim = self.out_dim
 
@@ -122,8 +122,7 @@ class DDPG:
         critic = self.critic.init(kc, dummy, jnp.zeros((1, self.out_dim), jnp.float32))
         ao = make_optimizer(hp, hp.actor_lr, self.clip).init(actor)
         co = make_optimizer(hp, hp.critic_lr, self.clip).init(critic)
-        return DDPGState(actor=actor, critic=critic, actor_target=actor, critic_target=critic, actor_opt=ao,
-                         critic_opt=co, updates=jnp.int32(0))
+        return DDPGState(actor=actor, critic=critic, actor_target=actor, critic_target=critic, actor_opt=ao, critic_opt=co, updates=jnp.int32(0))
 
     def policy_params(self, ls: DDPGState):
         return ls.actor
@@ -139,7 +138,7 @@ class DDPG:
         if self.form == "discrete":
             return common.masked_argmax(out, mask)
         types = common.masked_argmax(out[..., : self.num_types], mask)
-        prm = self.low + (out[..., self.num_types:] + 1.0) * 0.5 * (self.high - self.low)
+        prm = self.low + (out[..., self.num_types :] + 1.0) * 0.5 * (self.high - self.low)
         return types, prm
 
     def _mask(self, mask):
@@ -179,8 +178,7 @@ class DDPG:
         """Critic step on the TD error, then actor step along (inverted) dQ/da; Polyak or hard targets."""
         a_next = jnp.clip(self.actor.apply(ls.actor_target, batch.next_obs), -1.0, 1.0)
         q_next = self.critic.apply(ls.critic_target, batch.next_obs, a_next)
-        not_end = (1.0 - batch.terminated.astype(jnp.float32)) * (
-            1.0 - (1.0 - hp.bootstrap_on_truncation) * batch.truncated.astype(jnp.float32))
+        not_end = (1.0 - batch.terminated.astype(jnp.float32)) * (1.0 - (1.0 - hp.bootstrap_on_truncation) * batch.truncated.astype(jnp.float32))
         y = jax.lax.stop_gradient(batch.reward + common.bootstrap_discount(hp, batch) * not_end * q_next)
 
         def critic_loss(cp):
@@ -212,7 +210,6 @@ class DDPG:
             hard = n % jnp.maximum(hp.target_update_every, 1) == 0
             at = common.tree_where(hard, actor, ls.actor_target)
             ct = common.tree_where(hard, critic, ls.critic_target)
-        new = DDPGState(actor=actor, critic=critic, actor_target=at, critic_target=ct, actor_opt=actor_opt,
-                        critic_opt=critic_opt, updates=n)
+        new = DDPGState(actor=actor, critic=critic, actor_target=at, critic_target=ct, actor_opt=actor_opt, critic_opt=critic_opt, updates=n)
         actor_q = jnp.mean(self.critic.apply(critic, batch.obs, jnp.clip(out, -1.0, 1.0)))
         return new, {"loss": closs, "q_mean": jnp.mean(q), "actor_q": actor_q}

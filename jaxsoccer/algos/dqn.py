@@ -20,6 +20,7 @@
 * ``bootstrap_on_truncation`` (traced 0/1): whether OUT_OF_TIME bootstraps; the papers treat every
   trial end as terminal (0).
 """
+
 from __future__ import annotations
 
 from typing import Optional, Tuple
@@ -49,8 +50,7 @@ def make_optimizer(hp, lr, clip: bool) -> optax.GradientTransformation:
     return optax.chain(*parts)
 
 
-def td_targets(q_next_target, q_next_online, reward, terminated, truncated, next_mask, gamma,
-               bootstrap_on_truncation, double: bool):
+def td_targets(q_next_target, q_next_online, reward, terminated, truncated, next_mask, gamma, bootstrap_on_truncation, double: bool):
     """TD targets ``r + gamma * not_end * Q_target(s', a*)`` (one-step, or n-step with ``r`` the
     discounted sum and ``gamma`` the per-sample ``gamma^m``).
 
@@ -63,8 +63,7 @@ def td_targets(q_next_target, q_next_online, reward, terminated, truncated, next
         boot = jnp.where(jnp.any(next_mask, axis=-1), boot, 0.0)
     else:
         boot = common.masked_max(q_next_target, next_mask)
-    not_end = (1.0 - terminated.astype(jnp.float32)) * (
-        1.0 - (1.0 - bootstrap_on_truncation) * truncated.astype(jnp.float32))
+    not_end = (1.0 - terminated.astype(jnp.float32)) * (1.0 - (1.0 - bootstrap_on_truncation) * truncated.astype(jnp.float32))
     return reward + gamma * not_end * boot
 
 
@@ -79,8 +78,7 @@ class DQN:
         self.obs_shape = tuple(obs_shape)
         self.k = algo.frame_stack
         self.clip = clip
-        self.net = networks.q_network_from_config(algo.network, self.num_actions, 1 + len(self.obs_shape),
-                                                  algo.dueling)
+        self.net = networks.q_network_from_config(algo.network, self.num_actions, 1 + len(self.obs_shape), algo.dueling)
         self.stored_action = jax.ShapeDtypeStruct((), jnp.int32)
         self.noise_dim = 1  # no exploration-noise state
 
@@ -89,8 +87,9 @@ class DQN:
         dummy = jnp.zeros((1, self.k) + self.obs_shape, jnp.float32)
         params = self.net.init(key, dummy)
         opt = make_optimizer(hp, hp.lr, self.clip)
-        return DQNState(params=params, target_params=params, opt_state=opt.init(params), updates=jnp.int32(0),
-                        avg_params=params if self.algo.policy_average > 0 else None)
+        return DQNState(
+            params=params, target_params=params, opt_state=opt.init(params), updates=jnp.int32(0), avg_params=params if self.algo.policy_average > 0 else None
+        )
 
     def policy_params(self, ls: DQNState):
         """The parameters of the saved / evaluated policy: the moving average when
@@ -134,8 +133,17 @@ class DQN:
         """One gradient step on ``batch``; returns ``(new_state, {"loss", "q_mean"})``."""
         q_next_t = self.net.apply(ls.target_params, batch.next_obs)
         q_next_o = self.net.apply(ls.params, batch.next_obs) if self.algo.double else None
-        y = td_targets(q_next_t, q_next_o, batch.reward, batch.terminated, batch.truncated, batch.next_mask,
-                       common.bootstrap_discount(hp, batch), hp.bootstrap_on_truncation, self.algo.double)
+        y = td_targets(
+            q_next_t,
+            q_next_o,
+            batch.reward,
+            batch.terminated,
+            batch.truncated,
+            batch.next_mask,
+            common.bootstrap_discount(hp, batch),
+            hp.bootstrap_on_truncation,
+            self.algo.double,
+        )
         alpha = self.algo.advantage_learning
         if alpha > 0:
             q_t = self.net.apply(ls.target_params, batch.obs)

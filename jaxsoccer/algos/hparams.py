@@ -3,6 +3,7 @@
 Static settings (sizes, loop lengths, flags that change the graph) stay in the frozen config;
 the numbers here are traced, so seeds x grid points run as one vmapped call.
 """
+
 from __future__ import annotations
 
 from typing import Dict, List
@@ -11,7 +12,7 @@ import jax
 import jax.numpy as jnp
 from flax import struct
 
-from jaxsoccer import config as C
+from jaxsoccer.algos import config as C
 
 
 @struct.dataclass
@@ -36,12 +37,22 @@ class HParams:
 
 # dotted config key -> HParams field
 FIELD_OF = {
-    "algo.gamma": "gamma", "algo.lr": "lr", "algo.max_grad_norm": "max_grad_norm",
-    "algo.huber_delta": "huber_delta", "algo.target_update_every": "target_update_every", "algo.tau": "tau",
-    "algo.bootstrap_on_truncation": "bootstrap_on_truncation", "algo.adam_eps": "adam_eps",
-    "algo.epsilon.start": "eps_start", "algo.epsilon.end": "eps_end", "algo.epsilon.steps": "eps_steps",
-    "algo.success_replay.prob": "success_prob", "algo.actor_lr": "actor_lr", "algo.critic_lr": "critic_lr",
-    "algo.noise.sigma": "noise_sigma", "algo.noise.theta": "noise_theta",
+    "algo.gamma": "gamma",
+    "algo.lr": "lr",
+    "algo.max_grad_norm": "max_grad_norm",
+    "algo.huber_delta": "huber_delta",
+    "algo.target_update_every": "target_update_every",
+    "algo.tau": "tau",
+    "algo.bootstrap_on_truncation": "bootstrap_on_truncation",
+    "algo.adam_eps": "adam_eps",
+    "algo.epsilon.start": "eps_start",
+    "algo.epsilon.end": "eps_end",
+    "algo.epsilon.steps": "eps_steps",
+    "algo.success_replay.prob": "success_prob",
+    "algo.actor_lr": "actor_lr",
+    "algo.critic_lr": "critic_lr",
+    "algo.noise.sigma": "noise_sigma",
+    "algo.noise.theta": "noise_theta",
 }
 assert set(FIELD_OF) == set(C.SWEEPABLE)
 

@@ -15,7 +15,7 @@ chunks) never recompile. Everything is pure: one key in, identical results out.
 Use every core: the batched functions split their runs over the local devices (on CPU, ``import
 jaxsoccer`` makes one device per core): the seeds axis when the device count divides it, else the
 grid points, else (e.g. one run, env with scripted players) the ``num_envs`` axis of every env step
-(the learner then runs replicated), else nothing; see :mod:`jaxsoccer.parallel`. Results equal the
+(the learner then runs replicated), else nothing; see :mod:`jaxsoccer.util.parallel`. Results equal the
 unsplit program's (float sums may differ in the last bits). ``JAXSOCCER_SHARD=0`` (or
 ``batched(name, shard=False)``) keeps every program on one device.
 
@@ -26,6 +26,7 @@ scale them to [0, 1]. Feature vectors are float32.
 Multi-agent envs (A > 1): every controlled agent is its own transition stream through one shared
 network (parameter sharing); the replay stores per-agent transitions.
 """
+
 from __future__ import annotations
 
 import copy
@@ -33,22 +34,23 @@ import functools
 import inspect
 import json
 import math
-import os
 from typing import Any, Callable, Dict, Optional
 
-import chex
 import jax
 import jax.numpy as jnp
 from flax import struct
-from jax.sharding import NamedSharding
-from jax.sharding import PartitionSpec as PS
 
-from jaxsoccer import config as C
-from jaxsoccer import parallel, registry, spaces
+from jaxsoccer import registry
 from jaxsoccer.algos import buffer as B
-from jaxsoccer.algos import common, hparams as H
+from jaxsoccer.algos import common
+from jaxsoccer.algos import config as C
+from jaxsoccer.algos import hparams as H
+from jaxsoccer.algos.compiled import Compiled
 from jaxsoccer.algos.ddpg import DDPG
 from jaxsoccer.algos.dqn import DQN
+from jaxsoccer.game import spaces
+from jaxsoccer.util import parallel
+from jaxsoccer.util.xla import compiler_options
 
 
 @struct.dataclass
@@ -64,24 +66,6 @@ class RunnerState:
     success: Optional[B.SuccessBuffer]
     key: jax.Array
     env_steps: jax.Array  # () int32 env steps taken (num_envs per vectorised step)
-
-
-OPT_LEVEL_ENV = "JAXSOCCER_XLA_OPT_LEVEL"
-
-
-def compiler_options() -> Dict[str, Any]:
-    """XLA options for the loop's jitted functions. ``JAXSOCCER_XLA_OPT_LEVEL=1`` (read when a
-    function is first jitted) lowers XLA's backend optimisation level: on CPU it cuts compile time
-    of the training loop about 2.5x with no measurable run-time loss on the probe MDPs (the test
-    suite uses it); unset = XLA's default."""
-    v = os.environ.get(OPT_LEVEL_ENV, "").strip()
-    if not v:
-        return {}
-    try:
-        level = int(v)
-    except ValueError:
-        raise ValueError(f"{OPT_LEVEL_ENV}={v!r}: expected an integer optimisation level (0-3)") from None
-    return {"xla_backend_optimization_level": level}
 
 
 def _get(d, name, default):
@@ -104,8 +88,9 @@ class Trainer:
         clip = H.clipping_enabled(cfg)
         if a.name == "dqn":
             if not isinstance(self.action_space, spaces.Discrete):
-                raise ValueError(f"algo.name 'dqn' needs a discrete action space; scenario {cfg.env.scenario!r} has "
-                                 f"{self.action_space!r} (use algo.name: ddpg)")
+                raise ValueError(
+                    f"algo.name 'dqn' needs a discrete action space; scenario {cfg.env.scenario!r} has {self.action_space!r} (use algo.name: ddpg)"
+                )
             self.learner = DQN(a, self.action_space.n, self.obs_shape, clip)
         else:
             self.learner = DDPG(a, self.action_space, self.obs_shape, clip)
@@ -116,8 +101,7 @@ class Trainer:
         self.num_chunks = max(1, math.ceil(t.total_env_steps / self.chunk_env_steps))
         self.total_env_steps = self.num_chunks * self.chunk_env_steps
         # gradient updates of the whole run (after learning_starts): the horizon of algo.lr_end
-        self.learner.lr_decay_updates = max(1, (self.total_env_steps - a.learning_starts) // self.steps_per_iter
-                                            * a.gradient_steps)
+        self.learner.lr_decay_updates = max(1, (self.total_env_steps - a.learning_starts) // self.steps_per_iter * a.gradient_steps)
         # the replay keeps the legal mask of each observation only for advantage learning's max
         self.stores_mask = a.name == "dqn" and a.advantage_learning > 0
         self.streams = self.E * self.num_agents
@@ -186,8 +170,7 @@ class Trainer:
         obs, env_state = jax.vmap(self.env.reset, in_axes=(0, None))(jax.random.split(k_env, self.E), env_params)
         ls = self.learner.init(k_learn, hp)
         buf = B.init(self._example_row((self.streams,)), self.buffer_rows)
-        suc = B.success_init(self._example_row((self.E, self.num_agents)), self.success_rows) \
-            if self.success_rows else None
+        suc = B.success_init(self._example_row((self.E, self.num_agents)), self.success_rows) if self.success_rows else None
         return RunnerState(
             env_state=env_state,
             stack=common.stack_reset(obs.astype(self.obs_dtype), self.k),
@@ -195,7 +178,11 @@ class Trainer:
             t=jnp.zeros((self.E,), jnp.int32),
             ep_return=jnp.zeros((self.E, self.num_agents), jnp.float32),
             noise=jnp.zeros((self.E, self.num_agents, self.learner.noise_dim), jnp.float32),
-            learner=ls, buffer=buf, success=suc, key=k_run, env_steps=jnp.int32(0),
+            learner=ls,
+            buffer=buf,
+            success=suc,
+            key=k_run,
+            env_steps=jnp.int32(0),
         )
 
     # -- one vectorised env step ------------------------------------------------------------------
@@ -214,11 +201,18 @@ class Trainer:
     def _zero_acc(self):
         A = self.num_agents
         acc = {
-            "episodes": jnp.int32(0), "goals": jnp.int32(0), "status": jnp.zeros((common.NUM_STATUS,), jnp.int32),
-            "return_sum": jnp.float32(0), "length_sum": jnp.float32(0),
-            "player_goals": jnp.zeros((A,), jnp.int32), "passes": jnp.zeros((A,), jnp.int32),
+            "episodes": jnp.int32(0),
+            "goals": jnp.int32(0),
+            "status": jnp.zeros((common.NUM_STATUS,), jnp.int32),
+            "return_sum": jnp.float32(0),
+            "length_sum": jnp.float32(0),
+            "player_goals": jnp.zeros((A,), jnp.int32),
+            "passes": jnp.zeros((A,), jnp.int32),
             "assists": jnp.zeros((A,), jnp.int32),
-            "updates": jnp.int32(0), "loss": jnp.float32(0), "q_mean": jnp.float32(0), "epsilon": jnp.float32(0),
+            "updates": jnp.int32(0),
+            "loss": jnp.float32(0),
+            "q_mean": jnp.float32(0),
+            "epsilon": jnp.float32(0),
             "reward_terms": {n: jnp.float32(0) for n in self.reward_terms},
         }
         if self.learner.kind == "ddpg":
@@ -229,8 +223,7 @@ class Trainer:
         """One step of all envs: act, step, store, update stacks and episode statistics."""
         E, A = self.E, self.num_agents
         act_key, env_keys = keys[0], keys[1:]
-        env_action, stored, noise, eps = self.learner.act(runner.learner, hp, runner.stack, runner.mask, act_key,
-                                                          runner.env_steps, runner.noise)
+        env_action, stored, noise, eps = self.learner.act(runner.learner, hp, runner.stack, runner.mask, act_key, runner.env_steps, runner.noise)
         obs, env_state, reward, term, trunc, info = self._vstep(env_keys, runner.env_state, env_action, env_params)
         obs = obs.astype(self.obs_dtype)
         reward = reward.astype(jnp.float32)
@@ -240,10 +233,17 @@ class Trainer:
         new_mask = info["action_mask"] if self.has_mask else ones
         final_mask = _get(info, "final_action_mask", new_mask) if self.has_mask else ones
         bcast = lambda x: jnp.broadcast_to(x[:, None], (E, A))
-        row = B.Transition(obs=runner.stack[:, :, -1], action=stored, reward=reward * self.cfg.algo.reward_scale,
-                           next_obs=info["final_obs"].astype(self.obs_dtype), terminated=bcast(term),
-                           truncated=bcast(trunc), next_mask=final_mask, t=bcast(runner.t),
-                           mask=runner.mask if self.stores_mask else None)
+        row = B.Transition(
+            obs=runner.stack[:, :, -1],
+            action=stored,
+            reward=reward * self.cfg.algo.reward_scale,
+            next_obs=info["final_obs"].astype(self.obs_dtype),
+            terminated=bcast(term),
+            truncated=bcast(trunc),
+            next_mask=final_mask,
+            t=bcast(runner.t),
+            mask=runner.mask if self.stores_mask else None,
+        )
         buf = B.add(runner.buffer, jax.tree_util.tree_map(lambda x: x.reshape((E * A,) + x.shape[2:]), row))
         suc = runner.success
         if suc is not None:
@@ -251,8 +251,7 @@ class Trainer:
             success = (status == common.GOAL) if not self.defense else (status != common.GOAL)
             suc = B.success_add(suc, row, done, success)
         d2 = done[:, None, None]
-        stack = jnp.where(d2.reshape((E, 1, 1) + (1,) * len(self.obs_shape)),
-                          common.stack_reset(obs, self.k), common.stack_push(runner.stack, obs))
+        stack = jnp.where(d2.reshape((E, 1, 1) + (1,) * len(self.obs_shape)), common.stack_reset(obs, self.k), common.stack_push(runner.stack, obs))
         ep_ret = runner.ep_return + reward
         # statistics of the episodes that ended this step
         stats = _get(info, "episode_stats", {})
@@ -273,13 +272,19 @@ class Trainer:
         for name, key in (("player_goals", "goals"), ("passes", "passes"), ("assists", "assists")):
             add(name, jnp.sum(di[:, None] * _get(stats, key, zA).astype(jnp.int32), axis=0))
         terms = _get(info, "reward_terms", {})
-        acc["reward_terms"] = {n: acc["reward_terms"][n] + jnp.sum(terms[n]).astype(jnp.float32)
-                               for n in self.reward_terms}
+        acc["reward_terms"] = {n: acc["reward_terms"][n] + jnp.sum(terms[n]).astype(jnp.float32) for n in self.reward_terms}
         acc["epsilon"] = jnp.asarray(eps, jnp.float32)
         runner = runner.replace(
-            env_state=env_state, stack=stack, mask=new_mask, t=jnp.where(done, 0, runner.t + 1),
-            ep_return=jnp.where(done[:, None], 0.0, ep_ret), noise=jnp.where(d2, 0.0, noise),
-            buffer=buf, success=suc, env_steps=runner.env_steps + E)
+            env_state=env_state,
+            stack=stack,
+            mask=new_mask,
+            t=jnp.where(done, 0, runner.t + 1),
+            ep_return=jnp.where(done[:, None], 0.0, ep_ret),
+            noise=jnp.where(d2, 0.0, noise),
+            buffer=buf,
+            success=suc,
+            env_steps=runner.env_steps + E,
+        )
         return runner, acc
 
     def update_step(self, runner: RunnerState, keys, hp, acc):
@@ -304,7 +309,7 @@ class Trainer:
         key, sub = jax.random.split(runner.key)
         keys = jax.random.split(sub, te * (E + 1) + gs * 3)
         step_keys = keys[: te * (E + 1)].reshape((te, E + 1) + keys.shape[1:])
-        upd_keys = keys[te * (E + 1):].reshape((gs, 3) + keys.shape[1:])
+        upd_keys = keys[te * (E + 1) :].reshape((gs, 3) + keys.shape[1:])
         runner = runner.replace(key=key)
 
         def one_step(c, k):
@@ -356,8 +361,7 @@ class Trainer:
     def chunk(self, runner: RunnerState, hp: H.HParams, env_params=None):
         """One log chunk (``iters_per_chunk`` iterations): ``(runner, metrics dict of scalars)``."""
         env_params = self.env_params if env_params is None else env_params
-        (runner, acc), _ = jax.lax.scan(functools.partial(self._iteration, hp, env_params),
-                                        (runner, self._zero_acc()), None, length=self.iters_per_chunk)
+        (runner, acc), _ = jax.lax.scan(functools.partial(self._iteration, hp, env_params), (runner, self._zero_acc()), None, length=self.iters_per_chunk)
         return runner, self._finalize(acc, runner)
 
     def train(self, key, hp: Optional[H.HParams] = None, env_params=None):
@@ -373,8 +377,7 @@ class Trainer:
         return self.learner.policy_params(runner.learner)
 
     # -- greedy evaluation ----------------------------------------------------------------------------
-    def evaluate(self, policy_params, key, env_params=None, num_envs: int = 100, max_steps: int = 10_000,
-                 epsilon: float = 0.0):
+    def evaluate(self, policy_params, key, env_params=None, num_envs: int = 100, max_steps: int = 10_000, epsilon: float = 0.0):
         """Greedy (or, with static ``epsilon`` > 0, epsilon-greedy) rollout of ``num_envs`` envs, each
         counted for its *first* episode only (so short episodes are not over-represented). Returns per-env arrays: ``finished`` (bool), ``status``,
         ``return`` (mean over agents), ``length``, ``goals``/``passes``/``assists`` ``(num_envs, A)``."""
@@ -384,10 +387,21 @@ class Trainer:
         obs, env_state = jax.vmap(self.env.reset, in_axes=(0, None))(jax.random.split(k0, N), env_params)
         mask = self._initial_mask(env_state, env_params, N)
         zA = jnp.zeros((N, A), jnp.int32)
-        carry = dict(env_state=env_state, stack=common.stack_reset(obs.astype(self.obs_dtype), self.k), mask=mask,
-                     key=key, step=jnp.int32(0), finished=jnp.zeros((N,), bool), status=jnp.zeros((N,), jnp.int32),
-                     ret=jnp.zeros((N, A), jnp.float32), out_ret=jnp.zeros((N,), jnp.float32),
-                     length=jnp.zeros((N,), jnp.int32), goals=zA, passes=zA, assists=zA)
+        carry = dict(
+            env_state=env_state,
+            stack=common.stack_reset(obs.astype(self.obs_dtype), self.k),
+            mask=mask,
+            key=key,
+            step=jnp.int32(0),
+            finished=jnp.zeros((N,), bool),
+            status=jnp.zeros((N,), jnp.int32),
+            ret=jnp.zeros((N, A), jnp.float32),
+            out_ret=jnp.zeros((N,), jnp.float32),
+            length=jnp.zeros((N,), jnp.int32),
+            goals=zA,
+            passes=zA,
+            assists=zA,
+        )
 
         def cond(c):
             return (~jnp.all(c["finished"])) & (c["step"] < max_steps)
@@ -408,9 +422,10 @@ class Trainer:
             shape = (N, 1, 1) + (1,) * len(self.obs_shape)
             nc = dict(c)
             nc.update(
-                env_state=st, key=key, step=c["step"] + 1,
-                stack=jnp.where(done.reshape(shape), common.stack_reset(obs, self.k),
-                                common.stack_push(c["stack"], obs)),
+                env_state=st,
+                key=key,
+                step=c["step"] + 1,
+                stack=jnp.where(done.reshape(shape), common.stack_reset(obs, self.k), common.stack_push(c["stack"], obs)),
                 mask=info["action_mask"] if self.has_mask else c["mask"],
                 finished=c["finished"] | done,
                 status=jnp.where(new, info["status"].astype(jnp.int32), c["status"]),
@@ -423,8 +438,15 @@ class Trainer:
             return nc
 
         c = jax.lax.while_loop(cond, body, carry)
-        return {"finished": c["finished"], "status": c["status"], "return": c["out_ret"], "length": c["length"],
-                "goals": c["goals"], "passes": c["passes"], "assists": c["assists"]}
+        return {
+            "finished": c["finished"],
+            "status": c["status"],
+            "return": c["out_ret"],
+            "length": c["length"],
+            "goals": c["goals"],
+            "passes": c["passes"],
+            "assists": c["assists"],
+        }
 
     # -- jitted, batched versions ---------------------------------------------------------------------
     def batched(self, name: str, *, shard=None, **static):
@@ -433,11 +455,10 @@ class Trainer:
         ``evaluate(policy (P,S), keys (P,S,2), env_params)`` (static ``num_envs``, ``max_steps``),
         ``train_over_envs(keys (M,S,2), hp (M,), env_params (M,...))`` (several MDPs, one compile).
         ``shard``: how to split the batch over the local devices (``"auto"``/``True``, ``"envs"``,
-        ``"off"``/``False``; default ``JAXSOCCER_SHARD``, see :func:`jaxsoccer.parallel.shard_setting`)."""
+        ``"off"``/``False``; default ``JAXSOCCER_SHARD``, see :func:`jaxsoccer.util.parallel.shard_setting`)."""
         opts = compiler_options()
         shard = parallel.shard_setting(shard)
-        ck = (name, tuple(sorted(static.items())), self.num_chunks if name.startswith("train") else None,
-              tuple(sorted(opts.items())), shard)
+        ck = (name, tuple(sorted(static.items())), self.num_chunks if name.startswith("train") else None, tuple(sorted(opts.items())), shard)
         if ck in self._jit_cache:
             return self._jit_cache[ck]
         two = lambda f, a, b: jax.vmap(jax.vmap(f, a), b)
@@ -455,94 +476,18 @@ class Trainer:
             build = lambda t: jax.vmap(jax.vmap(t.policy_params))
             axes, envs = (2,), None
         else:
-            raise ValueError(f"unknown batched function {name!r}; allowed: init, chunk, train, train_over_envs, "
-                             f"evaluate, policy")
+            raise ValueError(f"unknown batched function {name!r}; allowed: init, chunk, train, train_over_envs, evaluate, policy")
         if shard == "auto" and not self.scripted_players:
             envs = None
-        jf = _Compiled(build(self), donate=(0,) if name == "chunk" else (), options=opts, label=name,
-                       sharded=None if shard == "off" else (lambda mesh: build(self._with_env_mesh(mesh)), axes, envs))
+        jf = Compiled(
+            build(self),
+            donate=(0,) if name == "chunk" else (),
+            options=opts,
+            label=name,
+            sharded=None if shard == "off" else (lambda mesh: build(self._with_env_mesh(mesh)), axes, envs),
+        )
         self._jit_cache[ck] = jf
         return jf
-
-
-class _Compiled:
-    """``jax.jit`` per argument signature (shapes, dtypes, weak types, tree structure), each
-    wrapped in ``chex.assert_max_traces(n=1)``: a silent re-trace (and so re-compilation) of a
-    signature already compiled raises instead of costing minutes.
-
-    ``sharded = (env_build, axes, envs)`` splits the batch over the local devices, the axis chosen
-    per signature (:func:`jaxsoccer.parallel.choose_batch_axis`): seeds or grid points with
-    ``shard_map`` over the vmapped function (``axes``: leading batch axes of each argument), or the
-    env axis of every env step (``env_build(mesh)``: the function with its env steps split)."""
-
-    def __init__(self, fn, donate=(), options=None, label="fn", sharded=None):
-        self._fn, self._donate, self._options, self._label = fn, donate, options or None, label
-        self._sharded = sharded
-        self._by_sig: Dict[Any, Callable] = {}
-        self._placement: Dict[Any, Any] = {}  # signature -> (batch axis, argument shardings) when split
-
-    @staticmethod
-    def _signature(args):
-        leaves, tree = jax.tree_util.tree_flatten(args)
-        return tree, tuple((tuple(jnp.shape(x)), str(jnp.result_type(x)), bool(getattr(x, "weak_type", False)))
-                           for x in leaves)
-
-    def _plan(self, args):
-        """``(function, (argument shardings, output sharding) or None, batch axis or None)``."""
-        if self._sharded is None:
-            return self._fn, None, None
-        env_build, axes, envs = self._sharded
-        lead = jnp.shape(jax.tree_util.tree_leaves(args[0])[0])
-        mesh = parallel.local_mesh()
-        axis = parallel.choose_batch_axis(lead[0], lead[1], envs, mesh.devices.size)
-        if axis is None:
-            return self._fn, None, None
-        if axis == "envs":
-            rep = NamedSharding(mesh, PS())  # the learner and the replay run replicated
-            return env_build(mesh), (tuple(rep for _ in args), rep), axis
-        split = {"seeds": {2: PS(None, parallel.AXIS)}, "points": {2: PS(parallel.AXIS), 1: PS(parallel.AXIS)}}[axis]
-        in_specs = tuple(split.get(n, PS()) for n in axes)
-        fn = parallel.shard_map_fn(self._fn, mesh, in_specs, split[2])
-        return fn, (tuple(NamedSharding(mesh, p) for p in in_specs), NamedSharding(mesh, split[2])), axis
-
-    def __call__(self, *args):
-        sig = self._signature(args)
-        f = self._by_sig.get(sig)
-        if f is None:
-            inner, shardings, axis = self._plan(args)
-
-            def body(*a):
-                return inner(*a)
-
-            body.__name__ = f"{self._label}_{id(self)}_{len(self._by_sig)}"
-            kw = {} if shardings is None else dict(in_shardings=shardings[0], out_shardings=shardings[1])
-            f = jax.jit(chex.assert_max_traces(body, n=1), donate_argnums=self._donate,
-                        compiler_options=self._options, **kw)
-            self._by_sig[sig] = f
-            if shardings is not None:
-                self._placement[sig] = (axis, shardings[0])
-        placed = self._placement.get(sig)
-        if placed is not None:  # place the arguments on the mesh (no copy when already there)
-            args = jax.device_put(args, placed[1])
-        return f(*args)
-
-    def batch_axis(self, *args) -> Optional[str]:
-        """The axis split over devices for this argument signature (after a call): ``"seeds"``,
-        ``"points"``, ``"envs"`` or ``None``."""
-        placed = self._placement.get(self._signature(args))
-        return None if placed is None else placed[0]
-
-    def compiled_text(self, *args) -> str:
-        """The optimised HLO of the program already compiled for this argument signature (shapes
-        suffice: ``ShapeDtypeStruct`` leaves work), for inspecting what XLA made of the loop."""
-        f = self._by_sig.get(self._signature(args))
-        if f is None:
-            raise ValueError("compiled_text: call the function once with arguments of this signature first")
-        return f.lower(*args).compile().as_text()
-
-    def compiled_count(self) -> int:
-        """How many signatures were compiled (each exactly once)."""
-        return sum(f._cache_size() for f in self._by_sig.values())
 
 
 def static_key(cfg: C.Config) -> str:
@@ -572,7 +517,7 @@ def make_train(cfg: C.Config) -> Trainer:
     """The :class:`Trainer` of a config (cached). ``make_train(cfg)(key, hparams)`` trains one seed;
     jitted batched functions are shared by every config with the same :func:`static_key`."""
     if not isinstance(cfg, C.Config):
-        raise ValueError(f"make_train needs a jaxsoccer.config.Config, got {type(cfg).__name__}")
+        raise ValueError(f"make_train needs a jaxsoccer.algos.config.Config, got {type(cfg).__name__}")
     if cfg not in _TRAINERS:
         _TRAINERS[cfg] = Trainer(cfg)
     return _TRAINERS[cfg]

@@ -7,6 +7,7 @@ layers of the config follow the torso. Built in: ``"nature_cnn"`` (Mnih et al. 2
 4x4/2 64, 3x3/1 64; with ``hidden: [512]`` the Nature Q-network) and ``"small_cnn"`` (half the
 conv widths), both for uint8 frame stacks ``(..., k, 84, 84)`` scaled to [0, 1].
 """
+
 from __future__ import annotations
 
 from typing import Callable, Dict, Sequence
@@ -156,8 +157,10 @@ def cnn_torso_factory(convs=NATURE_CONVS):
 
     def factory(input_ndim, act, init):
         if input_ndim != 3:
-            raise ValueError(f"a CNN torso needs image observations (obs shape (H, W), frame stack k: input_ndim 3); "
-                             f"this env has input_ndim {input_ndim} (use torso 'mlp' for feature vectors)")
+            raise ValueError(
+                f"a CNN torso needs image observations (obs shape (H, W), frame stack k: input_ndim 3); "
+                f"this env has input_ndim {input_ndim} (use torso 'mlp' for feature vectors)"
+            )
         return ConvTorso(convs=convs, act=act, kinit=init)
 
     return factory
@@ -261,8 +264,16 @@ class Critic(nn.Module):
 
 def q_network_from_config(net, num_actions: int, input_ndim: int, dueling: bool) -> QNetwork:
     """A :class:`QNetwork` from a ``NetworkConfig``."""
-    return QNetwork(num_actions=num_actions, input_ndim=input_ndim, hidden=tuple(net.hidden), dueling=dueling,
-                    dueling_hidden=tuple(net.dueling_hidden), act=net.activation, kinit=net.init, torso=net.torso)
+    return QNetwork(
+        num_actions=num_actions,
+        input_ndim=input_ndim,
+        hidden=tuple(net.hidden),
+        dueling=dueling,
+        dueling_hidden=tuple(net.dueling_hidden),
+        act=net.activation,
+        kinit=net.init,
+        torso=net.torso,
+    )
 
 
 def count_params(params) -> int:

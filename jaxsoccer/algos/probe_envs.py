@@ -17,6 +17,7 @@ learners never special-case them.
 Status: a terminal transition with positive reward is a GOAL (1), any other terminal is
 CAPTURED_BY_DEFENSE (2), a time-out is OUT_OF_TIME (4).
 """
+
 from __future__ import annotations
 
 from typing import Sequence
@@ -26,7 +27,7 @@ import jax.numpy as jnp
 import numpy as np
 from flax import struct
 
-from jaxsoccer import spaces
+from jaxsoccer.game import spaces
 from jaxsoccer.registry import register
 
 IN_GAME, GOAL, CAPTURED, OUT_OF_BOUNDS, OUT_OF_TIME = 0, 1, 2, 3, 4
@@ -62,8 +63,7 @@ class DiscreteProbeState:
 class DiscreteProbeEnv:
     """Tabular MDP probe; ``A`` independent copies of the MDP, one per controlled agent."""
 
-    def __init__(self, num_agents: int = 1, num_states: int = NUM_STATES, num_actions: int = NUM_ACTIONS,
-                 obs_dim: int = OBS_DIM):
+    def __init__(self, num_agents: int = 1, num_states: int = NUM_STATES, num_actions: int = NUM_ACTIONS, obs_dim: int = OBS_DIM):
         if num_agents < 1:
             raise ValueError(f"num_agents must be >= 1, got {num_agents}")
         self.num_agents, self.num_states, self.num_actions, self.obs_dim = num_agents, num_states, num_actions, obs_dim
@@ -103,13 +103,11 @@ class DiscreteProbeEnv:
         nsc = jnp.where(end, 0, ns)
         final_obs = jnp.where(end[:, None], 0.0, params.obs_table[nsc]).astype(jnp.float32)
         final_mask = jnp.where(end[:, None], True, params.mask[nsc])
-        status = jnp.where(terminated, jnp.where(jnp.any(goal_flags), GOAL, CAPTURED),
-                           jnp.where(truncated, OUT_OF_TIME, IN_GAME)).astype(jnp.int32)
+        status = jnp.where(terminated, jnp.where(jnp.any(goal_flags), GOAL, CAPTURED), jnp.where(truncated, OUT_OF_TIME, IN_GAME)).astype(jnp.int32)
         rs = self._draw(key, params)
         s_new = jnp.where(done, rs, nsc)
         obs = params.obs_table[s_new].astype(jnp.float32)
-        new_state = DiscreteProbeState(s=s_new, t=jnp.where(done, 0, t).astype(jnp.int32),
-                                       goals=jnp.where(done, 0, goals))
+        new_state = DiscreteProbeState(s=s_new, t=jnp.where(done, 0, t).astype(jnp.int32), goals=jnp.where(done, 0, goals))
         info = {
             "final_obs": final_obs,
             "status": status,
@@ -229,8 +227,7 @@ class ObsState:
 class ContinuousProbeEnv:
     """One-step episodes with a known optimal continuous action ``optimal_action(obs)``."""
 
-    def __init__(self, num_agents: int = 1, obs_dim: int = 2, low: Sequence[float] = (-1.0, -1.0),
-                 high: Sequence[float] = (1.0, 1.0)):
+    def __init__(self, num_agents: int = 1, obs_dim: int = 2, low: Sequence[float] = (-1.0, -1.0), high: Sequence[float] = (1.0, 1.0)):
         self.num_agents, self.obs_dim = num_agents, obs_dim
         self.low = np.asarray(low, np.float32)
         self.high = np.asarray(high, np.float32)
@@ -242,8 +239,7 @@ class ContinuousProbeEnv:
         k, d = self.act_dim, self.obs_dim
         w = np.zeros((k, d), np.float32)
         w[np.arange(k), np.arange(k) % d] = 0.5
-        return ContinuousProbeParams(weight=jnp.asarray(w), bias=jnp.linspace(-0.3, 0.3, k, dtype=jnp.float32),
-                                     goal_radius=jnp.float32(0.1))
+        return ContinuousProbeParams(weight=jnp.asarray(w), bias=jnp.linspace(-0.3, 0.3, k, dtype=jnp.float32), goal_radius=jnp.float32(0.1))
 
     def action_space(self, params=None):
         return spaces.Box(self.low, self.high, (self.num_agents, self.act_dim))
@@ -266,7 +262,7 @@ class ContinuousProbeEnv:
     def step(self, key, state, action, params):
         half = 0.5 * (self.high - self.low)
         err = (jnp.asarray(action, jnp.float32) - self.optimal_action(state.obs, params)) / half
-        r = -jnp.mean(err ** 2, axis=-1)
+        r = -jnp.mean(err**2, axis=-1)
         hit = jnp.all(jnp.abs(err) <= params.goal_radius)
         obs = self._obs(key)
         ones = jnp.ones((self.num_agents,), jnp.int32)
@@ -297,16 +293,20 @@ class ParamProbeEnv:
     rcssserver's ranges, so the learner must handle unequal bounds.
     """
 
-    def __init__(self, num_agents: int = 1, obs_dim: int = 2, param_sizes: Sequence[int] = (2, 1, 2),
-                 low: Sequence[float] = (-100.0, -180.0, -180.0, 0.0, -180.0),
-                 high: Sequence[float] = (100.0, 180.0, 180.0, 100.0, 180.0)):
+    def __init__(
+        self,
+        num_agents: int = 1,
+        obs_dim: int = 2,
+        param_sizes: Sequence[int] = (2, 1, 2),
+        low: Sequence[float] = (-100.0, -180.0, -180.0, 0.0, -180.0),
+        high: Sequence[float] = (100.0, 180.0, 180.0, 100.0, 180.0),
+    ):
         self.num_agents, self.obs_dim = num_agents, obs_dim
         self.param_sizes = tuple(int(p) for p in param_sizes)
         self.low = np.asarray(low, np.float32)
         self.high = np.asarray(high, np.float32)
         if self.low.shape != (sum(self.param_sizes),) or self.high.shape != self.low.shape:
-            raise ValueError(f"low/high must have sum(param_sizes)={sum(self.param_sizes)} entries, "
-                             f"got {self.low.shape} and {self.high.shape}")
+            raise ValueError(f"low/high must have sum(param_sizes)={sum(self.param_sizes)} entries, got {self.low.shape} and {self.high.shape}")
         self.num_types = len(self.param_sizes)
         owner = np.repeat(np.arange(self.num_types), self.param_sizes)
         self._owner = owner  # (P,) type that owns each parameter
@@ -316,13 +316,11 @@ class ParamProbeEnv:
         target = self.low + (u + 1) * 0.5 * (self.high - self.low)
         bonus = np.linspace(0.0, 1.0, self.num_types).astype(np.float32)[::-1].copy()
         bonus = np.roll(bonus, 1)  # best type is 1
-        return ParamProbeParams(bonus=jnp.asarray(bonus), target=jnp.asarray(target),
-                                penalty=jnp.float32(4.0), goal_radius=jnp.float32(0.1))
+        return ParamProbeParams(bonus=jnp.asarray(bonus), target=jnp.asarray(target), penalty=jnp.float32(4.0), goal_radius=jnp.float32(0.1))
 
     def action_space(self, params=None):
         a = self.num_agents
-        return spaces.Tuple([spaces.Discrete(self.num_types, shape=(a,)),
-                             spaces.Box(self.low, self.high, (a, self.low.shape[0]))])
+        return spaces.Tuple([spaces.Discrete(self.num_types, shape=(a,)), spaces.Box(self.low, self.high, (a, self.low.shape[0]))])
 
     def observation_space(self, params=None):
         return spaces.Box(-1.0, 1.0, (self.num_agents, self.obs_dim))
@@ -364,6 +362,7 @@ class ParamProbeEnv:
 def _discrete_factory(builder):
     def factory(num_agents: int = 1, **kw):
         return DiscreteProbeEnv(num_agents=num_agents), builder(**kw)
+
     return factory
 
 

@@ -26,7 +26,7 @@ does) and its autoreset is an unseeded ``reset`` of that env: a fresh game (``en
 the JAX env's next trial of the same game.
 
 Spaces. Observations: ``Box`` float32 of the features (bounds from
-:func:`jaxsoccer.features.feature_bounds`, covering every value the features can take; an entry
+:func:`jaxsoccer.game.features.feature_bounds`, covering every value the features can take; an entry
 that is constant in a scenario, such as 1v0's nearest-opponent feature, which is always the -2
 sentinel, is widened to include the generic [-1, 1] so that no dimension is degenerate), or
 ``Box`` uint8 ``(84, 84)`` for ``obs="pixels"`` (wrap with
@@ -49,9 +49,9 @@ the per-agent rewards are in ``info["agent_rewards"]``.
 ``jaxsoccer.make`` overrides, e.g. ``obs="pixels"``, ``actions="low_level"``). There is no
 ``max_episode_steps``: HFO's own frames-per-trial limit truncates an episode (OUT_OF_TIME).
 """
+
 from __future__ import annotations
 
-import copy
 from typing import Any, Dict, Optional
 
 import gymnasium
@@ -61,13 +61,19 @@ import numpy as np
 from gymnasium.utils import seeding
 from gymnasium.vector.utils import batch_space
 
+from jaxsoccer import registry
+from jaxsoccer.game import rewards
+from jaxsoccer.game import spaces as js
+from jaxsoccer.render import render_state
+from jaxsoccer.sim.sparse import sparse_cond
+from jaxsoccer.util.xla import compiler_options
+
 try:
     from gymnasium.vector import AutoresetMode
 except ImportError:  # pragma: no cover - gymnasium < 1.1
     AutoresetMode = None
 
-GYM_SCENARIOS = ("1v0", "1v1", "1v2", "2v1", "2v2", "3v3", "4v5", "defense_1v2", "defense_2v2", "empty_goal",
-                 "against_keeper")
+GYM_SCENARIOS = ("1v0", "1v1", "1v2", "2v1", "2v2", "3v3", "4v5", "defense_1v2", "defense_2v2", "empty_goal", "against_keeper")
 PARAMETERISED = ("low_level", "mid_level", "any")
 _SEED_HIGH = 2**31 - 1
 
@@ -90,7 +96,6 @@ def initial_key(seed: int) -> jax.Array:
 # ---------------------------------------------------------------------------------------------
 def _single_space(space, squeeze: bool, widen_constant: bool = False):
     """The gymnasium space of a jaxsoccer space, without the agent axis when ``squeeze``."""
-    from jaxsoccer import spaces as js
 
     if isinstance(space, js.Tuple):
         return gymnasium.spaces.Tuple([_single_space(s, squeeze) for s in space.spaces])
@@ -112,21 +117,6 @@ def _single_space(space, squeeze: bool, widen_constant: bool = False):
     return gymnasium.spaces.Box(low, high, low.shape, np.float32)
 
 
-def compiler_options() -> Dict[str, Any]:
-    """XLA options of the adapters' jitted functions: ``JAXSOCCER_XLA_OPT_LEVEL`` (as in
-    :func:`jaxsoccer.algos.loop.compiler_options`) lowers XLA's backend optimisation level, which
-    cuts compile times (the test suite uses it); unset = XLA's default."""
-    import os
-
-    v = os.environ.get("JAXSOCCER_XLA_OPT_LEVEL", "").strip()
-    if not v:
-        return {}
-    try:
-        return {"xla_backend_optimization_level": int(v)}
-    except ValueError:
-        raise ValueError(f"JAXSOCCER_XLA_OPT_LEVEL={v!r}: expected an integer optimisation level (0-3)") from None
-
-
 class _Compiled:
     """The jitted functions of one ``EnvConfig`` (shared by every adapter of that config, so that
     e.g. a ``SyncVectorEnv`` of N adapters compiles once)."""
@@ -137,17 +127,16 @@ class _Compiled:
         def reset(key, params):
             key, sub = jax.random.split(key)
             obs, state = env.reset(sub, params)
-            return key, obs, state, self._info(env, state, None, None)
+            return key, obs, state, self._info(env, state, None, None, params)
 
         def step(key, state, action, params):
             key, sub = jax.random.split(key)
             obs, state, reward, term, trunc, info = env.step_env(sub, state, action, params)
-            return key, obs, state, reward, term, trunc, self._info(env, state, info, reward)
+            return key, obs, state, reward, term, trunc, self._info(env, state, info, reward, params)
 
         def step_autoreset(key, state, action, params):
             # step, then (only where the episode ended) an unseeded reset continuing the key chain:
             # exactly what SyncVectorEnv does with JaxSoccerGymEnv in same-step mode
-            from jaxsoccer.sparse import sparse_cond
 
             key, obs, state, reward, term, trunc, info = step(key, state, action, params)
 
@@ -157,8 +146,7 @@ class _Compiled:
             def keep(x):
                 return x[:4]
 
-            out = sparse_cond(term | trunc, do_reset, keep, (key, obs, state, info, params),
-                              dense=env.cfg.differentiable)
+            out = sparse_cond(term | trunc, do_reset, keep, (key, obs, state, info, params), dense=env.cfg.differentiable)
             return out[:3] + (reward, term, trunc, obs, info, out[3])
 
         vstep = jax.vmap(step_autoreset, in_axes=(0, 0, 0, None))
@@ -172,10 +160,9 @@ class _Compiled:
                 return jnp.where(mask.reshape(mask.shape + (1,) * (a.ndim - 1)), a, b)
 
             # envs outside the mask keep their state and report its current observation and infos
-            old_obs = jax.vmap(env.observe)(state)
-            old_info = jax.vmap(lambda s: self._info(env, s, None, None))(state)
-            return (sel(keys2, keys), sel(obs, old_obs), jax.tree.map(sel, new, state),
-                    jax.tree.map(sel, info, old_info))
+            old_obs = jax.vmap(lambda s: env.observe(s, params))(state)
+            old_info = jax.vmap(lambda s: self._info(env, s, None, None, params))(state)
+            return (sel(keys2, keys), sel(obs, old_obs), jax.tree.map(sel, new, state), jax.tree.map(sel, info, old_info))
 
         opts = compiler_options() or None
         self.reset = jax.jit(reset, compiler_options=opts)
@@ -184,20 +171,18 @@ class _Compiled:
         self.vstep = jax.jit(vstep, compiler_options=opts)
 
     @staticmethod
-    def _info(env, state, info, reward):
-        mask = env.action_mask(state)
+    def _info(env, state, info, reward, params):
+        mask = env.action_mask(state, params)
         if info is None:
             status = jnp.int32(0)
             ok = state.last_action_ok
             terms = {n: jnp.zeros((env.num_agents,), jnp.float32) for n in _term_names(env)}
         else:
             status, ok, terms = info["status"], info["last_action_ok"], info["reward_terms"]
-        return {"status": status, "action_mask": mask, "last_action_ok": ok,
-                "reward_terms": {n: jnp.asarray(v, jnp.float32) for n, v in terms.items()}}
+        return {"status": status, "action_mask": mask, "last_action_ok": ok, "reward_terms": {n: jnp.asarray(v, jnp.float32) for n, v in terms.items()}}
 
 
 def _term_names(env):
-    from jaxsoccer import rewards
 
     return tuple(rewards.term_names(env.cfg.reward))
 
@@ -216,12 +201,11 @@ class _Adapter:
     """What the single and the vector adapter share: the env, spaces and conversions."""
 
     def _setup(self, scenario, overrides):
-        import jaxsoccer
 
         if not isinstance(scenario, str):
             raise ValueError(f"scenario must be a registered scenario name, got {scenario!r}")
         self.scenario = scenario
-        env, self.params = jaxsoccer.make(scenario, **overrides)
+        env, self.params = registry.make(scenario, **overrides)
         self._fns = _compiled(env)
         self.env = self._fns.env  # the cached env of this config (same cfg, same behaviour)
         self.num_agents = int(env.num_agents)
@@ -251,11 +235,11 @@ class _Adapter:
         arr = np.asarray(a)
         shape = () if self._squeeze else (self.num_agents,)
         if arr.shape != shape or arr.dtype.kind not in "iub":
-            raise ValueError(f"{what} must be {'an integer' if self._squeeze else f'{shape} integers'} "
-                             f"in 0..{n - 1}, got {a!r}")
+            raise ValueError(f"{what} must be {'an integer' if self._squeeze else f'{shape} integers'} in 0..{n - 1}, got {a!r}")
         if np.any((arr < 0) | (arr >= n)):
-            raise ValueError(f"{what} {arr.tolist()} out of range 0..{n - 1}"
-                             + (f" ({', '.join(self.env.action_names)})" if self._spec.mode == "high_level" else ""))
+            raise ValueError(
+                f"{what} {arr.tolist()} out of range 0..{n - 1}" + (f" ({', '.join(self.env.action_names)})" if self._spec.mode == "high_level" else "")
+            )
         return arr.astype(np.int32).reshape(self.num_agents)
 
     def _continuous(self, a, shape):
@@ -341,7 +325,6 @@ class JaxSoccerGymEnv(_Adapter, gymnasium.Env):
             return None
         if self._state is None:
             return None
-        from jaxsoccer.render import render_state
 
         return render_state(jax.device_get(self._state), self.env.layout, status=self._status)
 
@@ -365,8 +348,7 @@ def _batch_info(info, mask):
 class JaxSoccerVectorEnv(_Adapter, gymnasium.vector.VectorEnv):
     """``num_envs`` jaxsoccer games stepped in one jitted vmapped call (same-step autoreset)."""
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 10,
-                "autoreset_mode": AutoresetMode.SAME_STEP if AutoresetMode else "same-step"}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10, "autoreset_mode": AutoresetMode.SAME_STEP if AutoresetMode else "same-step"}
 
     def __init__(self, scenario: str = "1v0", num_envs: int = 8, render_mode: Optional[str] = None, **overrides):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
@@ -468,8 +450,7 @@ class JaxSoccerVectorEnv(_Adapter, gymnasium.vector.VectorEnv):
             "status": np.asarray(info["status"], np.int64),
             "action_mask": np.asarray(info["action_mask"][:, 0] if sq else info["action_mask"], bool),
             "last_action_ok": np.asarray(info["last_action_ok"][:, 0] if sq else info["last_action_ok"], bool),
-            "reward_terms": {n: (np.asarray(v[:, 0], np.float64) if sq else np.asarray(v, np.float32))
-                             for n, v in info["reward_terms"].items()},
+            "reward_terms": {n: (np.asarray(v[:, 0], np.float64) if sq else np.asarray(v, np.float32)) for n, v in info["reward_terms"].items()},
         }
         return _batch_info(out, mask)
 
@@ -477,10 +458,8 @@ class JaxSoccerVectorEnv(_Adapter, gymnasium.vector.VectorEnv):
         if self._state is None:
             raise RuntimeError("call reset() before step()")
         a = self._batched_actions(actions)
-        self._keys, obs, self._state, reward, term, trunc, final_obs, info, merged = self._fns.vstep(
-            self._keys, self._state, a, self.params)
-        obs, reward, term, trunc, final_obs, info, merged = jax.device_get(
-            (obs, reward, term, trunc, final_obs, info, merged))
+        self._keys, obs, self._state, reward, term, trunc, final_obs, info, merged = self._fns.vstep(self._keys, self._state, a, self.params)
+        obs, reward, term, trunc, final_obs, info, merged = jax.device_get((obs, reward, term, trunc, final_obs, info, merged))
         term, trunc = np.array(term, bool), np.array(trunc, bool)
         done = term | trunc
         reward = np.asarray(reward, np.float64)
@@ -512,11 +491,9 @@ class JaxSoccerVectorEnv(_Adapter, gymnasium.vector.VectorEnv):
             return None
         if self._state is None:
             return None
-        from jaxsoccer.render import render_state
 
         st = jax.device_get(self._state)
-        return tuple(render_state(jax.tree.map(lambda x: x[i], st), self.env.layout, status=int(self._status[i]))
-                     for i in range(self.num_envs))
+        return tuple(render_state(jax.tree.map(lambda x: x[i], st), self.env.layout, status=int(self._status[i])) for i in range(self.num_envs))
 
     def close_extras(self, **kwargs):
         self._state = None

@@ -1,0 +1,142 @@
+"""Passing (hfo.md 4.3): receive-point candidates (direct, lead, through) per teammate, and PASS."""
+
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+from flax import struct
+
+from jaxsoccer.behaviours.context import (
+    HFO_KICK_BUFFER,
+    N_PATH,
+    PASS_END_DIRECT,
+    PASS_END_LEAD,
+    PASS_END_THROUGH,
+    cmd_none,
+    kin_of,
+    reach_ok,
+    select,
+    team_sets,
+    with_ok,
+)
+from jaxsoccer.behaviours.evaluation import field_eval, in_play_area, ray_reach
+from jaxsoccer.behaviours.kicking import smart_kick
+from jaxsoccer.sim.vecmath import safe_norm, safe_unit
+
+# ------------------------------------------------------------------------------------ passing
+
+# receive-point offsets relative to the receiver (own frame): direct, lead (8 dirs x 2), through
+_LEAD = np.array([[r * np.cos(a), r * np.sin(a)] for r in (2.5, 5.0) for a in np.deg2rad(np.arange(8) * 45.0)])
+_THROUGH = np.array([[r * np.cos(a), r * np.sin(a)] for r in (8.0, 12.0) for a in np.deg2rad([-30.0, 0.0, 30.0])])
+PASS_OFFSETS = np.concatenate([np.zeros((1, 2)), _LEAD, _THROUGH]).astype(np.float32)  # (23, 2)
+PASS_END = np.array([PASS_END_DIRECT] + [PASS_END_LEAD] * len(_LEAD) + [PASS_END_THROUGH] * len(_THROUGH), np.float32)
+
+
+@struct.dataclass
+class PassSet:
+    """Pass candidates of player i: (R receivers, C receive points) arrays, own frame."""
+
+    receiver: jax.Array  # (R,) slots
+    point: jax.Array  # (R, C, 2)
+    speed: jax.Array  # (R, C) first ball speed
+    valid: jax.Array  # (R, C) safe (no opponent reaches the ball first, the receiver does)
+    value: jax.Array  # (R, C) field evaluation E at the receive point
+    forward_free: jax.Array  # (R,) direct pass forward with no opponent within 4 m of the point
+    direct_ok: jax.Array  # (R,) a direct pass can be kicked (receiver valid, speed <= 3)
+
+
+def _first_speed(d, v_end, decay, smax):
+    """HFO's pass speed v0 = d (1 - decay) + v_end decay, v_end lowered to 0.8 while v0 > smax."""
+    v_lo = (smax - d * (1.0 - decay)) / decay
+    v_e = jnp.minimum(v_end, v_lo)
+    ok = v_e >= 0.8 - 1e-6
+    return d * (1.0 - decay) + jnp.maximum(v_e, 0.8) * decay, ok
+
+
+def _ball_steps(d, v0, decay):
+    """Cycles for a ball kicked at v0 to cover d (inf when it stops short)."""
+    frac = d * (1.0 - decay) / jnp.maximum(v0, 1e-6)
+    return jnp.where(frac < 1.0, jnp.ceil(jnp.log(jnp.maximum(1.0 - frac, 1e-9)) / jnp.log(decay)), jnp.inf)
+
+
+def pass_candidates(ctx, i, side=None) -> PassSet:
+    """Direct / lead / through pass candidates to every teammate (spec 4.3 PASS): receive speeds
+    1.5 / 1.0 / 0.8, first speed from HFO's formula, safe when the receiver can reach the point
+    by the ball's arrival (+1 cycle) and no opponent reaches the ball path before that (radius
+    kickable or catch + 0.2 m)."""
+    fr = ctx.frame(i)
+    pp = ctx.pp
+    dt = fr.pos.dtype
+    b = fr.ball_pos
+    mi, mv, oi, ov = team_sets(ctx, i, side)
+    mv = mv & (fr.pos[mi][:, 0] > -10.0)
+    recv = fr.pos[mi] + fr.vel[mi]  # receiver next position (R, 2)
+    pts = recv[:, None, :] + jnp.asarray(PASS_OFFSETS, dt)[None]  # (R, C, 2)
+    d = safe_norm(pts - b)
+    v_end = jnp.asarray(PASS_END, dt)[None, :]
+    smax = jnp.asarray(pp.ball_speed_max, dt)
+    v0, sp_ok = _first_speed(d, v_end, pp.ball_decay, smax)
+    nb = _ball_steps(d, v0, pp.ball_decay)  # (R, C)
+    in_area = in_play_area(pts, fr.sign, 1.0)
+    # receiver: can it get there by the ball's arrival (+1)?
+    rk = kin_of(ctx, fr, mi)
+    rr = ctx.kick_area[mi] - HFO_KICK_BUFFER
+    # each receiver against its own points: receiver axis last, (C, R)
+    r_ok = reach_ok(rk, jnp.swapaxes(pts, 0, 1), jnp.minimum(nb, 1e4).T, rr, 1.0).T  # (R, C)
+    # opponents along the path
+    u = safe_unit(pts - b)
+    n = jnp.arange(1, N_PATH + 1, dtype=dt)
+    travel = v0[..., None] * (1.0 - pp.ball_decay**n) / (1.0 - pp.ball_decay)  # (R, C, N)
+    travel = jnp.minimum(travel, d[..., None])
+    mask = n <= jnp.minimum(nb, N_PATH)[..., None]
+    ok_kin = kin_of(ctx, fr, oi)
+    og = ctx.goalie[oi] & ov
+    RC = pts.shape[0] * pts.shape[1]
+    ((g_r, f_r),) = ray_reach(
+        ok_kin, ov, og, b, u.reshape(RC, 2), travel.reshape(RC, 1, -1), n, mask.reshape(RC, 1, -1), ctx.kick_area[oi], pp.catchable_area_l, 0.2
+    )
+    g_r, f_r = g_r.reshape(pts.shape[:2]), f_r.reshape(pts.shape[:2])
+    valid = mv[:, None] & sp_ok & in_area & r_ok & ~g_r & ~f_r & (nb <= N_PATH)
+    value, _ = field_eval(pts.reshape(-1, 2), fr.pos[oi], ov, og, jnp.zeros((pts.shape[0] * pts.shape[1],), bool))
+    value = value.reshape(pts.shape[:2])
+    od = safe_norm(pts[:, 0, None, :] - fr.pos[oi][None, :, :])  # (R, O)
+    free4 = jnp.all(~ov[None, :] | (od > 4.0), -1)
+    forward_free = mv & sp_ok[:, 0] & free4 & (pts[:, 0, 0] > b[0]) & in_area[:, 0]
+    return PassSet(receiver=mi, point=pts, speed=v0, valid=valid, value=value, forward_free=forward_free, direct_ok=mv & sp_ok[:, 0])
+
+
+def forced_pass_point(ctx, i, mate):
+    """Forced direct pass (spec 4.3): the receiver's predicted position p + v / 0.4 * 2 (own frame),
+    and HFO's first speed (v_end 1.5 lowered to 0.8 while above 3)."""
+    fr = ctx.frame(i)
+    pp = ctx.pp
+    q = fr.pos[mate] + fr.vel[mate] / 0.4 * 2.0
+    d = safe_norm(q - fr.ball_pos)
+    v0, _ = _first_speed(d, jnp.asarray(PASS_END_DIRECT, q.dtype), pp.ball_decay, jnp.asarray(pp.ball_speed_max, q.dtype))
+    return q, jnp.minimum(v0, pp.ball_speed_max)
+
+
+def pass_to(ctx, i, mate, side=None):
+    """PASS(mate slot) (spec 4.3): the best safe direct / lead / through pass to ``mate``, else a
+    forced direct pass; smart_kick(point, v0, 0.96 v0, 3). ok False when not kickable, when the
+    receiver is not a valid teammate (not enabled, other team, itself, x < -10 in its frame) or
+    the kick planner fails; True whenever the player collided with the ball."""
+    fr = ctx.frame(i)
+    mate = jnp.asarray(mate, jnp.int32)
+    ps = pass_candidates(ctx, i, side)
+    sel = ps.receiver == mate  # (R,)
+    val = jnp.where(sel[:, None] & ps.valid, ps.value, -jnp.inf)
+    flat = jnp.argmax(val.reshape(-1))
+    C = ps.point.shape[1]
+    r, c = flat // C, flat % C
+    have = jnp.isfinite(val.reshape(-1)[flat])
+    fq, fv = forced_pass_point(ctx, i, mate)
+    pt = jnp.where(have, ps.point[r, c], fq)
+    v0 = jnp.where(have, ps.speed[r, c], fv)
+    cmd = smart_kick(ctx, i, pt * fr.sign, v0, 0.96 * v0, 3)
+    P = ctx.num_players
+    mc = jnp.clip(mate, 0, P - 1)
+    valid_mate = (mate >= 0) & (mate < P) & (mate != i) & (ctx.side[mc] == ctx.side[i]) & ctx.world.enabled[mc] & (fr.pos[mc, 0] > -10.0)
+    cmd = select(valid_mate, cmd, cmd_none(False, pt.dtype))
+    return with_ok(cmd, (cmd.ok & valid_mate) | ctx.world.coll_ball[i])

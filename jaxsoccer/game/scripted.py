@@ -1,0 +1,421 @@
+"""Scripted (NPC) players of HFO, written from spec hfo.md section 7 with :mod:`jaxsoccer.behaviours`.
+
+Entry point::
+
+    commands, memory = npc_commands(state, params, layout, offense_style, defense_style, key)
+
+``commands`` is a :class:`physics.Commands` for all P slots (controlled agents get NONE),
+``memory`` the new ``EnvState.npc_memory`` (P, 4): columns 0-2 a pending second kick of a two-kick
+plan (first ball speed, target x, y in world metres; speed 0 = none), executed next cycle without
+re-planning (spec 7.1 step 3, "continue the intention"); column 3 agent2d's stamina recovery-mode
+flag. ``key`` is split once: one ``jax.random.uniform`` draw per cycle for the whole
+team (the random styles).
+
+Styles (``EnvConfig.offense_team`` / ``defense_team``; a tuple or a comma-separated string gives one
+style per scripted player of that team, in slot order, so teammate types can be mixed):
+
+* ``agent2d`` — spec 7.1-7.3. Field players: frozen -> wait; with the ball (kickable, nearest
+  offense player to it): a safe shot within 30 m -> shoot; an opponent also kicking -> hard kick
+  at goal; else the best of the action-chain candidates (strict passes, short dribbles, self
+  passes) by the field evaluation E; else the "basic offensive kick" fallback. Without the ball:
+  MOVE (tackle / intercept / formation home with the normal dash power). Defenders: MOVE with the
+  defense formation (they would hold the ball, but in HFO that is a capture; a defender that can
+  kick traps the ball). Goalie: section 7.3.
+* ``handcoded`` — spec 7.4. Offense: HFO's ``high_level_custom_agent`` rule (SHOOT when the goal
+  is within 48.9 m and its opening exceeds 22.7 deg; PASS by its teammate rule; else DRIBBLE;
+  MOVE without the ball). Defense: our reading of ``hand_coded_defense_agent`` (see
+  :func:`handcoded_defender`) with the agent2d goalie.
+* ``random`` — the random high-level offense of 7.4 (kickable: SHOOT or DRIBBLE, p = 1/2; else
+  MOVE); for the defense a uniform choice among MOVE, REDUCE_ANGLE_TO_GOAL, GO_TO_BALL,
+  DEFEND_GOAL, NOOP, INTERCEPT each cycle (the goalie catches when it can, else MOVE, GO_TO_BALL,
+  DEFEND_GOAL or NOOP).
+* ``passive`` — no command at all (stands still; useful for tests).
+
+Cost structure: the cheap per-player behaviours (MOVE, goalie, defenders) are vectorised over the
+slots of each style with ``vmap``; the expensive on-ball planners (shot, passes, dribbles, self
+passes) run for ONE player per game — the offense player nearest to the ball when it is a scripted
+player and can kick — and its command is scattered back.
+"""
+
+from __future__ import annotations
+
+from typing import Sequence, Tuple, Union
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from jaxsoccer import behaviours as sk
+from jaxsoccer import physics as ph
+from jaxsoccer.behaviours.goalkeeper import goalie
+from jaxsoccer.sim import field
+from jaxsoccer.sim import geometry as geo
+from jaxsoccer.sim.sparse import sparse_cond
+from jaxsoccer.sim.vecmath import deg2rad, polar, safe_norm, vec_angle, wrap_angle
+
+STYLES = ("agent2d", "handcoded", "random", "passive")
+
+
+# hand-coded defense constants (spec 7.4; normalised feature units)
+HC_KICK_DIST = 1.504052352
+HC_TACKLE_DIST = 1.613456553
+HC_LOW_KICK_DIST = 25.0 / 52.5
+HC_OPEN_AREA_X = 0.747311440447
+
+
+def _styles(style: Union[str, Sequence[str]], n: int, team: str) -> Tuple[str, ...]:
+    if isinstance(style, str):
+        parts = [s.strip() for s in style.split(",")] if "," in style else [style]
+    else:
+        parts = list(style)
+    for s in parts:
+        if s not in STYLES:
+            raise ValueError(f"{team} NPC style {s!r} is not known; choose one of {', '.join(map(repr, STYLES))}")
+    if len(parts) == 1:
+        return tuple(parts) * n
+    if len(parts) != n:
+        raise ValueError(f"{team} NPC styles {tuple(parts)!r}: need 1 or {n} entries (one per scripted {team} player)")
+    return tuple(parts)
+
+
+# ------------------------------------------------------------------------------------ field players
+
+
+def trap(ctx, i):
+    """A defender that can kick stops the ball (keeps it: two touches capture)."""
+    fr = ctx.frame(i)
+    _, amax = sk.kick_rate(ctx, i, fr)
+    a = -fr.ball_vel
+    a = a * jnp.minimum(1.0, amax / jnp.maximum(safe_norm(a), 1e-6))
+    return sk.kick_accel_cmd(ctx, i, a, True, fr)
+
+
+def agent2d_defender(ctx, i):
+    return sk.select(ctx.kickable[i], trap(ctx, i), sk.move(ctx, i))
+
+
+def _nearest_opp(ctx, i, fr, side):
+    _, _, oi, ov = sk.team_sets(ctx, i, side)
+    d = jnp.where(ov, safe_norm(fr.pos[oi] - fr.pos[i]), jnp.inf)
+    return jnp.min(d), oi, ov
+
+
+def _sector_free(fr, p, oi, ov, direction, radius, half_angle):
+    rel = fr.pos[oi] - p
+    d = safe_norm(rel)
+    a = jnp.abs(wrap_angle(vec_angle(rel) - direction))
+    return ~jnp.any(ov & (d < radius) & (a <= half_angle))
+
+
+def basic_offensive_kick(ctx, i, ps: sk.PassSet, side=1):
+    """Spec 7.1 step 4 fallback when the chain finds nothing: a forward pass with no opponent within
+    4 m of the receive point (or any pass with an opponent within 7 m); else a 5 m dribble along the
+    body (nearest opponent 3.3-5 m, facing forward, no opponent 10 m / +-30 deg ahead); else a
+    dribble towards (50, +-clip(|y|, 20, 27)) (y +-10 beyond x = 35), fast (5 dashes) with no
+    opponent within 15 m / +-30 deg of that direction, else slow (2); else hold the ball."""
+    fr = ctx.frame(i)
+    dt = fr.pos.dtype
+    p, body = fr.pos[i], fr.body[i]
+    nearest, oi, ov = _nearest_opp(ctx, i, fr, side)
+    direct_pt = ps.point[:, 0, :]
+    fwd_val = jnp.where(ps.forward_free, ps.value[:, 0], -jnp.inf)
+    any_val = jnp.where(ps.direct_ok, ps.value[:, 0], -jnp.inf)
+    use_fwd = jnp.any(ps.forward_free)
+    use_any = jnp.any(ps.direct_ok) & (nearest < 7.0)
+    r = jnp.where(use_fwd, jnp.argmax(fwd_val), jnp.argmax(any_val))
+    pass_cmd, two = sk.smart_kick_info(ctx, i, direct_pt[r] * fr.sign, ps.speed[r, 0], 0.96 * ps.speed[r, 0], 3)
+    intent = sk.kick_intent(two, direct_pt[r] * fr.sign, ps.speed[r, 0])
+    body_ok = (nearest >= 3.3) & (nearest <= 5.0) & (jnp.abs(body) < deg2rad(70.0)) & _sector_free(fr, p, oi, ov, body, 10.0, deg2rad(30.0))
+    body_drib = sk.dribble_to(ctx, i, p + polar(jnp.asarray(5.0, dt), body), 1.0, ctx.pp.max_dash_power, 2)
+    sgn = jnp.where(p[1] >= 0, 1.0, -1.0)
+    ty = jnp.where(p[0] > 35.0, 10.0, jnp.clip(jnp.abs(p[1]), 20.0, 27.0)) * sgn
+    tgt = jnp.stack([jnp.asarray(50.0, dt), ty])
+    fast = _sector_free(fr, p, oi, ov, vec_angle(tgt - p), 15.0, deg2rad(30.0))
+    drib_fast = sk.dribble_to(ctx, i, tgt, 1.0, ctx.pp.max_dash_power, 5)
+    drib_slow = sk.dribble_to(ctx, i, tgt, 1.0, ctx.pp.max_dash_power, 2)
+    cmd = sk.first_of([(use_fwd | use_any, pass_cmd), (body_ok, body_drib), (fast, drib_fast)], drib_slow)
+    return cmd, jnp.where(use_fwd | use_any, intent, 0.0)
+
+
+def agent2d_onball(ctx, i, side=1):
+    """Spec 7.1 steps 2-4 for the player on the ball (one per game): (command, intent)."""
+    fr = ctx.frame(i)
+    plan = sk.shot_plan(ctx, i, side)
+    shoot_now = plan.found & (plan.dist <= sk.NPC_SHOOT_DIST)
+    shot, shot_intent = sk.shoot_with_plan_info(ctx, i, plan)
+    hard = sk.opponent_kickable(ctx, i)
+    hard_cmd = sk.hard_kick_at_goal(ctx, i)
+    ps = sk.pass_candidates(ctx, i, side)
+    ds = sk.dribble_search(ctx, i, side)
+    sp = sk.self_pass_search(ctx, i, side)
+    pv = jnp.where(ps.valid, ps.value, -jnp.inf).reshape(-1)
+    kp = jnp.argmax(pv)
+    kd = jnp.argmax(ds.value)
+    ks = jnp.argmax(sp.value)
+    vals = jnp.stack([pv[kp], ds.value[kd], sp.value[ks]])
+    best = jnp.argmax(vals)
+    chain_ok = jnp.isfinite(vals[best])
+    ppt = ps.point.reshape(-1, 2)[kp]
+    pspd = ps.speed.reshape(-1)[kp]
+    pass_cmd, ptwo = sk.smart_kick_info(ctx, i, ppt * fr.sign, pspd, 0.96 * pspd, 3)
+    pass_intent = sk.kick_intent(ptwo, ppt * fr.sign, pspd)
+    drib_cmd = sk.kick_accel_cmd(ctx, i, ds.accel[kd], True, fr)
+    sp_cmd = sk.kick_accel_cmd(ctx, i, sp.accel[ks], True, fr)
+    chain = sk.first_of([(best == 0, pass_cmd), (best == 1, drib_cmd)], sp_cmd)
+    fallback, fb_intent = basic_offensive_kick(ctx, i, ps, side)
+    conds = [ctx.frozen[i], shoot_now, hard, chain_ok]
+    cmd = sk.first_of(list(zip(conds, [sk.cmd_none(True, fr.pos.dtype), shot, hard_cmd, chain])), fallback)
+    zero = jnp.zeros((3,), fr.pos.dtype)
+    intent = jnp.where(
+        ctx.frozen[i], zero, jnp.where(shoot_now, shot_intent, jnp.where(hard, zero, jnp.where(chain_ok, jnp.where(best == 0, pass_intent, zero), fb_intent)))
+    )
+    return cmd, intent
+
+
+def handcoded_onball(ctx, i, side=1):
+    """HFO's high_level_custom_agent with the ball (spec 7.4): SHOOT if Dn(goal distance) < 0.1367
+    and OAn(goal opening) > -0.7474; else PASS to the first teammate (nearest first) whose goal
+    opening is at least ours, whose nearest opponent is >= 0.04 m away (Dn >= -0.99905) and whose
+    pass opening OAn is >= 0.4641 (the pass opening is at most pi/2, i.e. OAn <= 0, so in HFO
+    this agent never passes; kept as written); else DRIBBLE."""
+    fr = ctx.frame(i)
+    dt = fr.pos.dtype
+    p = fr.pos[i]
+    mi, mv, oi, ov = sk.team_sets(ctx, i, side)
+    goal = jnp.asarray([sk.GOAL_X, 0.0], dt)
+    dn = 2.0 * jnp.minimum(safe_norm(goal - p), field.MAX_HFO_DIST) / field.MAX_HFO_DIST - 1.0
+    oan = lambda a: 2.0 * jnp.clip(a, 0.0, jnp.pi) / jnp.pi - 1.0
+    own_open = oan(geo.goal_open(p, fr.pos[oi], ov))
+    shoot_c = (dn < 0.1367) & (own_open > -0.7474)
+    mp = fr.pos[mi]
+    m_open = oan(geo.goal_open(mp, jnp.broadcast_to(fr.pos[oi], (mi.shape[0],) + fr.pos[oi].shape), jnp.broadcast_to(ov, (mi.shape[0],) + ov.shape)))
+    m_opp = geo.nearest_dist(mp, jnp.broadcast_to(fr.pos[oi], (mi.shape[0],) + fr.pos[oi].shape), jnp.broadcast_to(ov, (mi.shape[0],) + ov.shape))
+    m_dn = 2.0 * jnp.minimum(m_opp, field.MAX_HFO_DIST) / field.MAX_HFO_DIST - 1.0
+    p_open = oan(geo.pass_open(p, mp, jnp.broadcast_to(fr.pos[oi], (mi.shape[0],) + fr.pos[oi].shape), jnp.broadcast_to(ov, (mi.shape[0],) + ov.shape)))
+    good = mv & (m_open >= own_open) & (m_dn >= -0.99905) & (p_open >= 0.4641)
+    dist = jnp.where(good, safe_norm(mp - p), jnp.inf)
+    mate = mi[jnp.argmin(dist)]
+    shot, s_int = sk.shoot_info(ctx, i, side)
+    drib, d_int = sk.dribble_info(ctx, i, side)
+    cmd = sk.first_of([(shoot_c, shot), (jnp.any(good), sk.pass_to(ctx, i, mate, side))], drib)
+    return cmd, jnp.where(shoot_c, s_int, jnp.where(jnp.any(good), 0.0, d_int))
+
+
+def random_onball(ctx, i, u, side=1):
+    """The random high-level offense with the ball (spec 7.4): SHOOT or DRIBBLE, p = 1/2."""
+    shot, s_int = sk.shoot_info(ctx, i, side)
+    drib, d_int = sk.dribble_info(ctx, i, side)
+    return sk.select(u < 0.5, shot, drib), jnp.where(u < 0.5, s_int, d_int)
+
+
+def _ds(ctx, a, b):
+    """The hand-coded defense agent's scaled distance in normalised units (own frame):
+    sqrt(dXn^2 + (68/52.5 dYn)^2)."""
+    xs = 2.0 / (57.75 + 5.25)
+    ys = 2.0 / (2 * 37.4)
+    dx = (a[..., 0] - b[..., 0]) * xs
+    dy = (a[..., 1] - b[..., 1]) * ys
+    return jnp.sqrt(dx * dx + (68.0 / 52.5 * dy) ** 2)
+
+
+def handcoded_defender(ctx, i):
+    """Our reading of HFO's hand_coded_defense_agent (the spec gives only its outline, 7.4), own
+    frame, normalised units: MOVE (a tackle attempt) when an opponent holds the ball and we are
+    within TACKLE_DIST of it with the ball within LOW_KICK_DIST; INTERCEPT when the ball moves
+    towards our goal and we are the defender nearest to it; GO_TO_BALL when we are the defender
+    nearest to the ball and no opponent is nearer; REDUCE_ANGLE_TO_GOAL when an opponent is
+    nearer the ball than us; else MARK_PLAYER(the opponent nearest our goal other than the ball
+    holder) when some attacker is in the open area (Xn >= OPEN_AREA_X in the offense frame, i.e.
+    close to our goal), else REDUCE_ANGLE_TO_GOAL."""
+    fr = ctx.frame(i)
+    dt = fr.pos.dtype
+    w = ctx.world
+    P = ctx.num_players
+    idx = jnp.arange(P)
+    p, b = fr.pos[i], fr.ball_pos
+    goal = jnp.asarray([-sk.GOAL_X, 0.0], dt)
+    mates = (ctx.side == ctx.side[i]) & (idx != i) & w.enabled & ~ctx.goalie
+    opps = (ctx.side != ctx.side[i]) & w.enabled
+    prev_b = b - fr.ball_vel / ctx.pp.ball_decay
+    toward = _ds(ctx, b, goal) < jnp.minimum(HC_KICK_DIST, _ds(ctx, prev_b, goal)) - 1e-4
+    my_d = _ds(ctx, p, b)
+    mate_d = jnp.min(jnp.where(mates, _ds(ctx, fr.pos, b), jnp.inf))
+    opp_d_all = jnp.where(opps, _ds(ctx, fr.pos, b), jnp.inf)
+    holder = jnp.argmin(opp_d_all)
+    held = opps[holder] & ctx.srv_kickable[holder]
+    nearest_def = my_d <= mate_d
+    tackleable = held & (_ds(ctx, p, fr.pos[holder]) < HC_TACKLE_DIST) & (my_d < HC_LOW_KICK_DIST) & (ctx.ball_dist[i] < 2.0)
+    opp_nearer = jnp.min(opp_d_all) < my_d
+    xn_off = 2.0 * (-fr.pos[:, 0] + 5.25) / 63.0 - 1.0  # Xn of the offense frame
+    open_area = opps & (idx != holder) & (xn_off >= HC_OPEN_AREA_X)
+    mark_t = jnp.argmin(jnp.where(opps & (idx != holder), safe_norm(fr.pos - goal), jnp.inf))
+    return sk.first_of(
+        [
+            (ctx.kickable[i], trap(ctx, i)),
+            (tackleable, sk.move(ctx, i)),
+            (toward & nearest_def, sk.intercept_behaviour(ctx, i)),
+            (nearest_def & ~opp_nearer, sk.go_to_ball(ctx, i)),
+            (opp_nearer & nearest_def, sk.reduce_angle_to_goal(ctx, i)),
+            (jnp.any(open_area), sk.mark_player(ctx, i, mark_t)),
+        ],
+        sk.reduce_angle_to_goal(ctx, i),
+    )
+
+
+def random_defender(ctx, i, u):
+    """Uniform choice among MOVE, REDUCE_ANGLE_TO_GOAL, GO_TO_BALL, DEFEND_GOAL, NOOP, INTERCEPT
+    (goalie: CATCH when the ball is catchable, else MOVE, GO_TO_BALL, DEFEND_GOAL, NOOP)."""
+    k = jnp.floor(u * 6.0).astype(jnp.int32)
+    kg = jnp.floor(u * 4.0).astype(jnp.int32)
+    field_opts = [
+        sk.move(ctx, i),
+        sk.reduce_angle_to_goal(ctx, i),
+        sk.go_to_ball(ctx, i),
+        sk.defend_goal(ctx, i),
+        sk.noop(ctx, i),
+        sk.intercept_behaviour(ctx, i),
+    ]
+    f = sk.first_of([(k == j, c) for j, c in enumerate(field_opts[:-1])], field_opts[-1])
+    g_opts = [field_opts[0], field_opts[2], field_opts[3]]
+    g = sk.first_of([(kg == j, c) for j, c in enumerate(g_opts)], field_opts[4])
+    catchable = ctx.ball_dist[i] < sk.catch_reach(ctx.pp)
+    g = sk.select(catchable & (ctx.world.catch_ban[i] == 0), sk.catch(ctx, i), g)
+    return sk.select(ctx.goalie[i], g, f)
+
+
+# ------------------------------------------------------------------------------------ entry point
+
+
+def _vmap_cmd(fn, slots):
+    return jax.vmap(fn)(jnp.asarray(np.array(slots, np.int32)))
+
+
+def onball_slot(ctx):
+    """(slot, flag): the offense player nearest to the ball and whether it is a scripted player
+    that can kick (HFO's 1.03 m test) and not frozen."""
+    off = np.array(ctx.offense_slots, np.int32)
+    d = jnp.where(ctx.world.enabled[off], ctx.ball_dist[off], jnp.inf)
+    s = jnp.asarray(off)[jnp.argmin(d)]
+    return s, ctx.npc[s] & ctx.kickable[s]
+
+
+def npc_commands(state, params, layout, offense_style="agent2d", defense_style="agent2d", key=None, *, dense: bool = False):
+    """Body commands of every scripted player for one cycle (see the module docstring).
+
+    Returns (physics.Commands over all P slots, NONE for the controlled agents; new npc_memory
+    (P, 4)). ``key``: a jax.random key (the random styles draw from it); None = all draws 0.5.
+    ``dense=True`` computes the on-ball planners in every game instead of only where a scripted
+    player has the ball (same result; for reverse-mode autodiff through the step).
+    """
+
+    world = state.world
+    dt = world.pos.dtype
+    P = layout.num_players
+    ctx = sk.SkillContext.create(world, params, layout, state.npc_memory)
+    off_npc = [s for s in layout.offense_slots if not layout.is_agent[s]]
+    def_npc = [s for s in layout.defense_slots if not layout.is_agent[s]]
+    off_st = dict(zip(off_npc, _styles(offense_style, max(len(off_npc), 1), "offense")))
+    def_st = dict(zip(def_npc, _styles(defense_style, max(len(def_npc), 1), "defense")))
+    u = jax.random.uniform(key, (P,), dt) if key is not None else jnp.full((P,), 0.5, dt)
+
+    kind = jnp.zeros((P,), jnp.int32)
+    power = jnp.zeros((P,), dt)
+    angle = jnp.zeros((P,), dt)
+
+    def put(slots, cmds, kind, power, angle):
+        idx = jnp.asarray(np.array(slots, np.int32))
+        return kind.at[idx].set(cmds.kind), power.at[idx].set(cmds.power), angle.at[idx].set(cmds.angle)
+
+    # off-ball offense: MOVE for every non-passive style
+    movers = [s for s in off_npc if off_st[s] != "passive"]
+    if movers:
+        c = _vmap_cmd(lambda i: sk.move(ctx, i), movers)
+        kind, power, angle = put(movers, c, kind, power, angle)
+    # the offense player on the ball (one per game)
+    onb_styles = sorted({off_st[s] for s in movers})
+    if onb_styles:
+        i_star, on = onball_slot(ctx)
+        style_ok = jnp.asarray(np.array([s in off_st and off_st[s] != "passive" for s in range(P)]))[i_star]
+        use = on & style_ok
+        sid_table = jnp.asarray(np.array([onb_styles.index(off_st[s]) if s in off_st and off_st[s] in onb_styles else 0 for s in range(P)], np.int32))
+
+        def onball(x):
+            c, i_s, uu = x
+            by_style = {
+                "agent2d": lambda: agent2d_onball(c, i_s, 1),
+                "handcoded": lambda: handcoded_onball(c, i_s, 1),
+                "random": lambda: random_onball(c, i_s, uu[i_s], 1),
+            }
+            outs = [by_style[st]() for st in onb_styles]
+            if len(outs) == 1:
+                oc, intent = outs[0]
+            else:
+                sid = sid_table[i_s]
+                oc = sk.first_of([(sid == j, cc) for j, (cc, _) in enumerate(outs[:-1])], outs[-1][0])
+                intent = outs[-1][1]
+                for j in range(len(outs) - 2, -1, -1):
+                    intent = jnp.where(sid == j, outs[j][1], intent)
+            # a pending second kick (spec 7.1 step 3: continue the intention) wins over re-planning
+            pend_speed = c.memory[i_s, 0]
+            pending = (pend_speed > 0) & ~c.frozen[i_s]
+            cont = sk.smart_kick(c, i_s, c.memory[i_s, 1:3], pend_speed, 0.9 * pend_speed, 1)
+            oc = sk.select(pending, cont, oc)
+            intent = jnp.where(pending, 0.0, intent)
+            return oc, intent
+
+        x = (ctx, i_star, u)
+        shapes = jax.eval_shape(onball, x)
+
+        def idle(x):
+            return jax.tree.map(lambda sd: jnp.zeros(sd.shape, sd.dtype), shapes)
+
+        # the on-ball planners (shot, passes, dribbles) run only in the games that have a scripted
+        # offense player on the ball (sparse_cond: exact, cost proportional to those games)
+        oc, intent = sparse_cond(use, onball, idle, x, dense=dense)
+        kind = jnp.where(use, kind.at[i_star].set(oc.kind), kind)
+        power = jnp.where(use, power.at[i_star].set(oc.power), power)
+        angle = jnp.where(use, angle.at[i_star].set(oc.angle), angle)
+        new_intent = jnp.where(use, intent, 0.0)
+    # defense
+    groups = {}
+    for s in def_npc:
+        st = def_st[s]
+        role = "goalie" if layout.goalie[s] else "field"
+        if st == "passive":
+            continue
+        groups.setdefault((st, role), []).append(s)
+    for (st, role), slots in groups.items():
+        if role == "goalie":
+            fn = (lambda i: random_defender(ctx, i, u[i])) if st == "random" else (lambda i: goalie(ctx, i))
+        elif st == "agent2d":
+            fn = lambda i: agent2d_defender(ctx, i)
+        elif st == "handcoded":
+            fn = lambda i: handcoded_defender(ctx, i)
+        else:
+            fn = lambda i: random_defender(ctx, i, u[i])
+        c = _vmap_cmd(fn, slots)
+        kind, power, angle = put(slots, c, kind, power, angle)
+    is_agent = jnp.asarray(np.array(layout.is_agent, bool))
+    kind = jnp.where(is_agent, ph.NONE, kind)
+    cmds = ph.Commands.make(kind, power, angle, dtype=dt)
+    # memory: recovery-mode flag per player (column 3)
+    rec = jax.vmap(lambda i: sk.recovery_mode(ctx, i))(jnp.arange(P))
+    mem = jnp.zeros((P, 4), dt).at[:, 3].set(rec.astype(dt))
+    if onb_styles:
+        mem = mem.at[i_star, 0:3].set(new_intent.astype(dt))
+    return cmds, mem
+
+
+__all__ = [
+    "STYLES",
+    "npc_commands",
+    "agent2d_onball",
+    "agent2d_defender",
+    "handcoded_onball",
+    "handcoded_defender",
+    "random_onball",
+    "random_defender",
+    "basic_offensive_kick",
+    "onball_slot",
+    "trap",
+]
