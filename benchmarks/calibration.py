@@ -90,7 +90,7 @@ def cartpole_rate(B, T):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(allow_abbrev=False)
     ap.add_argument("--quick", action="store_true")
     a = ap.parse_args(argv)
     B, T = (8192, 200) if a.quick else (8192, 1000)

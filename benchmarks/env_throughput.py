@@ -61,7 +61,7 @@ def python_loop(env, params, steps):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(allow_abbrev=False)
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--scenarios", default="1v0,1v1,2v2,4v5")
     ap.add_argument("--batches", default=None)

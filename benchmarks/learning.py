@@ -212,7 +212,7 @@ def table(rows):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(allow_abbrev=False)
     ap.add_argument("--configs", default=",".join(CONFIGS))
     ap.add_argument("--quick", action="store_true", help="tiny budgets: checks that every config runs")
     ap.add_argument("--runs", default=os.path.join(RESULTS, "runs"))

@@ -222,7 +222,7 @@ def step_cost(name="2v2", batch=1024, steps=50, seed=0, stages=3):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(allow_abbrev=False)
     ap.add_argument("--episodes", type=int, default=2000)
     ap.add_argument("--scenarios", default="1v0,1v1,1v2,2v1,2v2")
     ap.add_argument("--batch", type=int, default=None)

@@ -54,7 +54,7 @@ def make_run(B, T, P, noise):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(allow_abbrev=False)
     ap.add_argument("--quick", action="store_true", help="one batch size, fewer steps, noise on only")
     ap.add_argument("--steps", type=int, default=1000)
     a = ap.parse_args(argv)

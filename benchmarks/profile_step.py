@@ -151,7 +151,7 @@ def profile(scenario, B, reps, rng="fast"):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(allow_abbrev=False, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scenarios", default="1v1,2v2")
     ap.add_argument("--batch", type=int, default=8192)
     ap.add_argument("--reps", type=int, default=5)

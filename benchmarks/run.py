@@ -301,7 +301,7 @@ def plot(quick):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m benchmarks.run")
+    ap = argparse.ArgumentParser(allow_abbrev=False, prog="python -m benchmarks.run")
     ap.add_argument("--quick", action="store_true", help="one batch size, one scenario per family, one seed (CI smoke check)")
     ap.add_argument("--only", default=None, help=f"comma-separated subset of {', '.join(SUITE)}")
     a = ap.parse_args(argv)

@@ -81,7 +81,7 @@ def measure(variant, seeds, chunk_steps, reps):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(allow_abbrev=False)
     ap.add_argument("--quick", action="store_true")
     a = ap.parse_args(argv)
     rows = []

@@ -16,7 +16,7 @@ from jaxsoccer import physics as ph
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m jaxsoccer.demo")
+    ap = argparse.ArgumentParser(allow_abbrev=False, prog="python -m jaxsoccer.demo")
     ap.add_argument("--worlds", type=int, default=4096, help="batch size for the throughput figure (>= 1)")
     ap.add_argument("--cycles", type=int, default=200, help="cycles per throughput run (>= 1)")
     a = ap.parse_args(argv)

@@ -14,7 +14,8 @@ never from the reset observation). ``info`` has the same keys on every step:
 * ``status`` () int32 HFO status (IN_GAME 0, GOAL 1, CAPTURED_BY_DEFENSE 2, OUT_OF_BOUNDS 3,
   OUT_OF_TIME 4); ``final_obs``; ``action_mask`` (A, n) legal actions in the returned state and
   ``final_action_mask`` in the pre-reset state; ``last_action_ok`` (A,) success of the behaviour
-  just executed (HFO's last-action feature of the next observation);
+  just executed (HFO's last-action feature of the next observation); ``invalid_actions`` (A,)
+  the agents whose action was malformed and so sent no command (see ``actions.sanitise``);
 * ``reward_terms`` {name: (A,)}; ``episode_stats`` {length, goals (A,), passes (A,), assists (A,),
   team_goals, last_touch (slot), goals_per_player (P,)} of the episode that just ended when done,
   else of the running one.
@@ -64,6 +65,9 @@ class SoccerEnv:
         phys = {k: v for k, v in overrides.items() if k in phys_fields}
         envk = {k: v for k, v in overrides.items() if k in env_fields}
         bad = set(overrides) - phys_fields - env_fields
+        nones = sorted(k for k, v in overrides.items() if v is None)
+        if nones:
+            raise ValueError(f"parameter(s) {', '.join(nones)} = None; give a number (or leave the parameter out for HFO's default)")
         if bad:
             raise ValueError(
                 f"unknown parameter(s) {', '.join(sorted(bad))}; EnvParams fields: {', '.join(sorted(env_fields - {'physics'}))}; or any PhysicsParams field"
@@ -145,9 +149,14 @@ class SoccerEnv:
     def _cycle(self, key, state: EnvState, action, params: EnvParams):
         """One server cycle without reset."""
         act.validate(self.action_spec, action)
+        action, invalid = act.sanitise(self.action_spec, action)
         k_npc, k_act, k_phys = jax.random.split(key, 3)
         lay = self.layout
         cmd_a, ok = act.agent_commands(self.action_spec, state, action, params, lay, k_act, dense=self.cfg.differentiable)
+        if self.num_agents:  # a malformed action: no command this cycle (see actions.sanitise)
+            dropped = jnp.zeros((lay.num_players,), bool).at[jnp.asarray(lay.agent_slots)].set(invalid)
+            cmd_a = cmd_a.replace(kind=jnp.where(dropped, ph.NONE, cmd_a.kind))
+            ok = ok & ~invalid
 
         cmd_n, npc_mem = npc.npc_commands(state, params, lay, self.cfg.offense_team, self.cfg.defense_team, k_npc, dense=self.cfg.differentiable)
         is_agent = jnp.asarray(lay.is_agent)
@@ -166,6 +175,7 @@ class SoccerEnv:
         truncated = status == OUT_OF_TIME
         obs = self.observe(new, params)
         info = self._info(new, status, obs, terms, ok, params)
+        info["invalid_actions"] = invalid
         return obs, new, reward, terminated, truncated, info
 
     def _info(self, state, status, final_obs, terms, ok, params):

@@ -150,7 +150,7 @@ def summary_line(report: Dict) -> str:
 
 
 def main(argv: Optional[List[str]] = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m jaxsoccer.evaluate", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(allow_abbrev=False, prog="python -m jaxsoccer.evaluate", description=__doc__.split("\n")[0])
     ap.add_argument("--run", required=True, help="a folder written by python -m jaxsoccer.train")
     ap.add_argument("--episodes", type=int, default=None, help="episodes (default: the run's eval_episodes)")
     ap.add_argument("--epsilon", type=float, default=None, help="epsilon-greedy evaluation, in [0, 1] (default: the run's train.eval_epsilon; 0 = greedy)")

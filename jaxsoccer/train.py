@@ -30,6 +30,7 @@ import csv
 import io
 import json
 import os
+import re
 import shutil
 import sys
 import time
@@ -69,6 +70,35 @@ def _config_diff(a: C.Config, b: C.Config) -> List[str]:
     return sorted(k for k in set(fa) | set(fb) if fa.get(k) != fb.get(k))
 
 
+def _written_by_a_run(folder: str, name: str) -> bool:
+    """Whether ``name`` inside a run's ``checkpoints/`` or ``tensorboard/`` folder is the run's own."""
+    if folder == "checkpoints":
+        return name == "latest.msgpack" or name.startswith(".tmp-")  # the checkpoint and an interrupted write of it
+    return re.fullmatch(r"p\d+_s\d+", name) is not None  # tensorboard/p<point>_s<seed>/
+
+
+def remove_run_files(out: str) -> None:
+    """``--force``: remove what a run writes into ``out`` and nothing else (a file of the user's in
+    ``checkpoints/`` or ``tensorboard/`` stays, and so does its folder)."""
+    for name in RUN_FILES:
+        p = os.path.join(out, name)
+        if name in ("checkpoints", "tensorboard") and os.path.isdir(p):
+            for entry in os.listdir(p):
+                if _written_by_a_run(name, entry):
+                    q = os.path.join(p, entry)
+                    if os.path.isdir(q):
+                        shutil.rmtree(q)
+                    else:
+                        os.unlink(q)
+            if not os.listdir(p):
+                os.rmdir(p)
+        elif os.path.isfile(p):
+            os.unlink(p)
+    for entry in os.listdir(out) if os.path.isdir(out) else []:
+        if entry.startswith(".tmp-"):  # an atomic write of a run file that was interrupted
+            os.unlink(os.path.join(out, entry))
+
+
 def prepare_out_dir(out: str, cfg: C.Config, resume: bool, force: bool) -> bool:
     """Check ``out`` against the flags; returns True when a checkpoint should be resumed."""
     if resume and force:
@@ -102,14 +132,19 @@ def prepare_out_dir(out: str, cfg: C.Config, resume: bool, force: bool) -> bool:
             f"output folder {out} is not empty (it holds {what}); pass --resume to continue its checkpoint, --force to overwrite it, or choose another --out"
         )
     if force:
-        for name in RUN_FILES:
-            p = os.path.join(out, name)
-            if os.path.isdir(p):
-                shutil.rmtree(p)
-            elif os.path.exists(p):
-                os.unlink(p)
-    os.makedirs(out, exist_ok=True)
+        remove_run_files(out)
+    _make_writable_folder(out)
     return False
+
+
+def _make_writable_folder(out: str) -> None:
+    """Create ``out`` (and its parents) and check that files can be written there, before any work."""
+    try:
+        os.makedirs(out, exist_ok=True)
+    except OSError as e:
+        raise RunDirError(f"cannot create the output folder {out!r}: {e.strerror or e}") from None
+    if not os.access(out, os.W_OK | os.X_OK):
+        raise RunDirError(f"cannot write into the output folder {out!r} (permission denied)")
 
 
 def _metric_rows(m: Dict[str, np.ndarray], chunk: int, points: List[Dict], wall: float) -> List[Dict]:
@@ -364,8 +399,15 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
     return report
 
 
+def _forget_failed_start(out: str) -> None:
+    """A run refused before its first chunk (bad env / learner values) leaves only its config.yaml:
+    remove it, so that the corrected command can use the same --out."""
+    if os.path.isdir(out) and set(os.listdir(out)) <= {"config.yaml"}:
+        remove_run_files(out)
+
+
 def build_parser() -> argparse.ArgumentParser:
-    ap = argparse.ArgumentParser(prog="python -m jaxsoccer.train", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(allow_abbrev=False, prog="python -m jaxsoccer.train", description=__doc__.split("\n")[0])
     ap.add_argument("--config", required=True, help="YAML config (see configs/)")
     ap.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE", help="override a config value, e.g. --set algo.lr=1e-4 (repeatable; values parse as YAML)"
@@ -385,9 +427,16 @@ def main(argv: Optional[List[str]] = None) -> int:
         sets.append(f"train.seeds={args.seeds}")
     try:
         cfg = C.load_config(args.config, sets)
+        if args.out is not None and not args.out.strip():
+            raise RunDirError("--out '' names no folder; give a path, or leave --out out for runs/<config name>")
         out = args.out or os.path.join("runs", os.path.splitext(os.path.basename(args.config))[0])
         resume = prepare_out_dir(out, cfg, args.resume, args.force)
-        run_training(cfg, out, resume=resume, progress=not args.no_progress)
+        try:
+            run_training(cfg, out, resume=resume, progress=not args.no_progress)
+        except ValueError:
+            if not resume:
+                _forget_failed_start(out)
+            raise
     except (C.ConfigError, RunDirError) as e:
         print(f"error: {e}", file=sys.stderr)
         return 2

@@ -19,6 +19,7 @@ From Python: :func:`record` returns the frames (and :func:`record_states` the ra
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import sys
 from typing import List, Optional
@@ -171,8 +172,14 @@ def frames_from_states(episodes_states, layout, hold_frames: int = 10, text: Opt
     return frames
 
 
+MAX_FPS = 1000.0  # frames per second of a video
+MAX_SCALE = 8.0  # frame size factor: 8x is about 4,000 x 3,000 pixels a frame
+MAX_HOLD = 60.0  # seconds a terminal frame is held
+MAX_FRAMES = 100_000  # cycles recorded into one video (each frame is held in memory before writing)
+
+
 def main(argv: Optional[List[str]] = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m jaxsoccer.viz", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(allow_abbrev=False, prog="python -m jaxsoccer.viz", description=__doc__.split("\n")[0])
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument("--run", help="a folder written by python -m jaxsoccer.train")
     src.add_argument("--scenario", help="a registered scenario (with --policy)")
@@ -193,8 +200,16 @@ def main(argv: Optional[List[str]] = None) -> int:
     try:
         if os.path.splitext(args.out)[1].lower() not in (".gif", ".mp4"):
             raise ValueError(f"--out {args.out}: use a .gif or .mp4 file name")
-        if args.fps <= 0 or args.scale <= 0 or args.hold < 0:
-            raise ValueError("--fps and --scale must be > 0 and --hold >= 0")
+        if os.path.isdir(args.out):
+            raise ValueError(f"--out {args.out!r} is a folder; name the .gif or .mp4 file to write")
+        for flag, v, lo, hi in (("--fps", args.fps, 0.0, MAX_FPS), ("--scale", args.scale, 0.0, MAX_SCALE), ("--hold", args.hold, -1e-12, MAX_HOLD)):
+            if not (math.isfinite(v) and lo < v <= hi):
+                raise ValueError(f"{flag} = {v!r} is out of range; allowed: {max(lo, 0.0):g} {'<' if lo >= 0 else '<='} {flag} <= {hi:g}")
+        for flag, v, lo in (("--episodes", args.episodes, 1), ("--max-steps", args.max_steps, 1)):
+            if v < lo:
+                raise ValueError(f"{flag} = {v} must be >= {lo}")
+        if args.episodes * args.max_steps > MAX_FRAMES:
+            raise ValueError(f"--episodes x --max-steps = {args.episodes * args.max_steps:,} cycles exceeds the {MAX_FRAMES:,} frames one video can hold here")
         key = jax.random.PRNGKey(args.seed)
         if args.run:
             if args.set:

@@ -195,7 +195,7 @@ def _load():
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(allow_abbrev=False, description=__doc__.split("\n\n")[0])
     ap.add_argument("--record", action="store_true", help="write this platform's digests to tests/data/golden.json")
     ap.add_argument("--check", action="store_true", help="compare with the recorded digests (the default)")
     ap.add_argument("--cases", default=None, help="comma list of case names (default: all)")

@@ -80,7 +80,7 @@ def test_features_masks_and_rewards_follow_the_kickable_margin(margin, kickable)
     obs, _ = env.reset_to(state, params)
     assert (float(obs[0, 5]) > 0) == kickable  # high-level feature 5: able to kick
     mask = np.asarray(env.action_mask(state, params))[0]
-    shoot = env.action_names.index("SHOOT")
+    shoot = env.action_names.index("Shoot")
     assert bool(mask[shoot]) == kickable  # seed 004's mask: SHOOT only with the ball
     before = rewards.memory_from(world, env.layout.agent_slots, [1], first_step=False, physics=params.physics)
     before = before.replace(kickable_given=jnp.zeros_like(before.kickable_given))

@@ -9,13 +9,12 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import glob
-import json
 import os
 import sys
 
 from jaxsoccer.conformance import features as feature_conformance
+from jaxsoccer.conformance.report import json_target_ok, write_json_report
 from jaxsoccer.conformance.trajectories import ANG_TOL, POS_TOL, VEL_TOL, judge_trajectory
-from jaxsoccer.util.files import atomic_write_text
 
 # ---------------------------------------------------------------------------------- the CLI
 
@@ -48,12 +47,16 @@ def _fmt(x):
 
 def main(argv=None):
     ap = argparse.ArgumentParser(
-        prog="python -m jaxsoccer.conformance", description="Replay the cases recorded from the real HFO server and report how far jaxsoccer is from them."
+        allow_abbrev=False,
+        prog="python -m jaxsoccer.conformance",
+        description="Replay the cases recorded from the real HFO server and report how far jaxsoccer is from them.",
     )
     ap.add_argument("paths", nargs="+", help="trajectory .json files, feature .jsonl files or folders of them")
     ap.add_argument("--json", dest="json_out", help="also write the full report as JSON to this file")
     ap.add_argument("--verbose", action="store_true", help="list every failing feature record")
     a = ap.parse_args(argv)
+    if a.json_out is not None and not json_target_ok(a.json_out):
+        return 2
     try:
         traj, feats = collect(a.paths)
     except (FileNotFoundError, ValueError) as e:
@@ -95,5 +98,6 @@ def main(argv=None):
     print(f"\nSummary: {n_pass}/{n_t} trajectory case(s) PASS" + ("" if not feats else f"; {len(feats)} feature file(s) checked"))
     print("RESULT: " + ("PASS" if ok else "FAIL"))
     if a.json_out:
-        atomic_write_text(a.json_out, json.dumps(report, indent=1))
+        if not write_json_report(a.json_out, report):
+            return 2
     return 0 if ok else 1

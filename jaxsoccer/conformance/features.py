@@ -47,6 +47,7 @@ import numpy as np
 
 from jaxsoccer import physics as ph
 from jaxsoccer.conformance.precision import x64
+from jaxsoccer.conformance.report import json_target_ok, write_json_report
 from jaxsoccer.game import features as F
 from jaxsoccer.game.params import Layout
 
@@ -370,20 +371,21 @@ def collect(paths):
 
 
 def main(argv=None):
-    ap = argparse.ArgumentParser(prog="python -m jaxsoccer.conformance.features", description=__doc__.split("\n\n")[0])
+    ap = argparse.ArgumentParser(allow_abbrev=False, prog="python -m jaxsoccer.conformance.features", description=__doc__.split("\n\n")[0])
     ap.add_argument("paths", nargs="+", help="feature .jsonl files or folders of them")
     ap.add_argument("--verbose", action="store_true", help="list every failing record")
     ap.add_argument("--json", dest="json_out", help="also write the report as JSON")
     a = ap.parse_args(argv)
+    if a.json_out is not None and not json_target_ok(a.json_out):
+        return 2
     files = collect(a.paths)
     if not files:
         print("error: no feature files found", file=sys.stderr)
         return 2
     ok, rep = run(files, verbose=a.verbose)
     print("RESULT: " + ("PASS" if ok else "FAIL"))
-    if a.json_out:
-        with open(a.json_out, "w") as f:
-            json.dump(rep, f, indent=1)
+    if a.json_out and not write_json_report(a.json_out, rep):
+        return 2
     return 0 if ok else 1
 
 

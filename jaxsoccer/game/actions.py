@@ -232,6 +232,37 @@ def validate(spec: ActionSpec, action):
         raise ValueError(f"{spec.mode} actions have shape ({A}, {k}), got {a.shape}")
 
 
+def sanitise(spec: ActionSpec, action):
+    """``(action, invalid (A,) bool)``: the malformed actions of a (possibly traced) batch replaced
+    by harmless ones and flagged. Malformed: a discrete action or action type out of range (or not
+    a whole number), an HFO action id the mode does not offer, or a non-finite parameter. The env
+    turns a flagged agent's command into no command at all for that cycle (as HFO's server ignores
+    a malformed command) and reports it in ``info["invalid_actions"]``; finite out-of-range
+    parameters are clipped as HFO's client clips them. Valid actions pass through unchanged."""
+    A = spec.num_agents
+    finite_rows = lambda x: jnp.all(jnp.isfinite(x), axis=-1)
+
+    def ids(x, allowed):
+        x = jnp.asarray(x)
+        xf = x.astype(jnp.float32)
+        ok = jnp.isfinite(xf) & (xf == jnp.round(xf)) & (xf >= 0) & (xf < allowed)
+        return jnp.where(ok, x, 0).astype(jnp.int32), ok
+
+    if spec.mode == "high_level":
+        a, ok = ids(action, len(spec.table))
+        return a, ~ok
+    if spec.mode in ("low_level", "mid_level", "any"):
+        t, ok = ids(action[0], len(ACTION_STRINGS) if spec.mode == "any" else 4)
+        if spec.mode == "any":
+            ok &= jnp.isin(t, jnp.asarray(ANY_ALLOWED, jnp.int32))
+        p = jnp.asarray(action[1])
+        ok &= finite_rows(p)
+        return (jnp.where(ok, t, NOOP if spec.mode == "any" else 0).astype(jnp.int32), jnp.where(jnp.isfinite(p), p, 0.0).astype(p.dtype)), ~ok
+    a = jnp.asarray(action)
+    ok = finite_rows(a) if A else jnp.zeros((0,), bool)
+    return jnp.where(jnp.isfinite(a), a, 0.0).astype(a.dtype), ~ok
+
+
 # ------------------------------------------------------------------------- low-level (spec 4.0)
 
 

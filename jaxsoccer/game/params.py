@@ -80,6 +80,14 @@ class EnvConfig:
     action_repeat: int = 1
 
     def __post_init__(self):
+        for fld in dataclasses.fields(self):
+            v = getattr(self, fld.name)
+            if fld.type == "bool" and not isinstance(v, (bool, np.bool_)):
+                raise ValueError(f"EnvConfig.{fld.name} = {v!r} must be a bool (true or false); a string such as 'no' is not one")
+            if fld.type == "int" and (isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer))):
+                raise ValueError(f"EnvConfig.{fld.name} = {v!r} must be an integer")
+            if fld.type == "str" and not isinstance(v, str):
+                raise ValueError(f"EnvConfig.{fld.name} = {v!r} must be a string")
         for f in ("offense_agents", "offense_npcs", "defense_agents", "defense_npcs"):
             v = getattr(self, f)
             if not isinstance(v, (int, np.integer)) or isinstance(v, bool) or v < 0:
@@ -206,8 +214,25 @@ class EnvParams:
 
     def __post_init__(self):
         vals = [self.frames_per_trial, self.untouched_time, self.offense_on_ball, self.ball_x_min, self.ball_x_max, self.ball_y_min, self.ball_y_max]
+        names = ("frames_per_trial", "untouched_time", "offense_on_ball", "ball_x_min", "ball_x_max", "ball_y_min", "ball_y_max")
+        for name, v in zip(names, vals):
+            if isinstance(v, (str, bytes)):
+                raise ValueError(f"EnvParams.{name} = {v!r} must be a number, not a string")
         if any(isinstance(v, (jax.core.Tracer, bool, np.bool_)) for v in vals):
             return  # traced, or a pytree of flags that JAX builds (e.g. batching masks)
+        for name, v, lo, what in (
+            ("frames_per_trial", self.frames_per_trial, None, "a whole number of cycles, negative for no limit (HFO's -1); not 0"),
+            ("untouched_time", self.untouched_time, None, "a whole number of cycles, negative for no limit (HFO's -1); not 0"),
+            ("offense_on_ball", self.offense_on_ball, 0, "0 (nobody), k >= 1 (offense player k), or more than the offense size (random)"),
+        ):
+            try:
+                x = float(np.asarray(v)) if v is not None and np.ndim(v) == 0 else None
+            except (TypeError, ValueError):
+                x = None  # placeholders JAX puts in a pytree (shapes, sentinels)
+            if x is None:
+                continue  # vmap axes, batched values or placeholders: the entry points check those
+            if not np.isfinite(x) or x != round(x) or (lo is None and x == 0) or (lo is not None and x < lo):
+                raise ValueError(f"EnvParams.{name} = {v!r} is not allowed; allowed: {what}")
         try:
             xs = [float(np.asarray(v)) for v in vals[3:]]
         except (TypeError, ValueError):

@@ -210,6 +210,9 @@ class PhysicsParams:
     def __post_init__(self):
         # Runs also when JAX rebuilds the pytree under tracing; validate concrete values only.
         values = {f.name: getattr(self, f.name) for f in dataclasses.fields(self)}
+        for name, v in values.items():
+            if isinstance(v, (str, bytes)):
+                raise ValueError(f"PhysicsParams.{name} = {v!r} must be a number, not a string")
         if not all(_is_concrete_number(v) for v in values.values()):
             return
         for name, (lo, hi, lo_inc, hi_inc) in _RANGES.items():

@@ -1,0 +1,164 @@
+"""Bad input, faults and misuse (issue 15): every bad value gets a named error (exit 2 without a
+traceback on the CLIs), malformed actions under ``jit`` never reach the physics, and ``--force``
+removes only what a run wrote."""
+
+import json
+import os
+import subprocess
+import sys
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxsoccer
+from jaxsoccer import physics as ph
+from jaxsoccer.game import actions as act
+from jaxsoccer.train import remove_run_files
+
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+SMOKE = os.path.join(ROOT, "configs", "smoke.yaml")
+SHARED = os.path.join(ROOT, "..", "shared", "conformance")
+
+
+def _cli(args, **kw):
+    env = dict(os.environ, JAX_PLATFORMS="cpu", JAXSOCCER_CPU_DEVICES="1")
+    return subprocess.run([sys.executable, "-m"] + args, capture_output=True, text=True, cwd=ROOT, env=env, timeout=600, **kw)
+
+
+# ------------------------------------------------------------------------------------ the API
+
+BAD_MAKE = [
+    ({"frames_per_trial": "abc"}, "frames_per_trial"),
+    ({"frames_per_trial": 1.5}, "frames_per_trial"),
+    ({"frames_per_trial": None}, "frames_per_trial"),
+    ({"frames_per_trial": 0}, "frames_per_trial"),
+    ({"untouched_time": "x"}, "untouched_time"),
+    ({"offense_on_ball": -3}, "offense_on_ball"),
+    ({"deterministic": "yes"}, "deterministic"),
+    ({"action_mask": "no"}, "action_mask"),
+    ({"differentiable": 1}, "differentiable"),
+    ({"ball_decay": "abc"}, "ball_decay"),
+    ({"ball_decay": -5.0}, "ball_decay"),
+    ({"no_such_field": 1}, "no_such_field"),
+    ({"obs": "pixel"}, "obs"),
+    ({"offense_npcs": 20}, "offense"),
+]
+
+
+@pytest.mark.parametrize("overrides,named", BAD_MAKE, ids=[next(iter(o)) + "=" + repr(next(iter(o.values()))) for o, _ in BAD_MAKE])
+def test_make_names_the_bad_value(overrides, named):
+    with pytest.raises(ValueError, match=named):
+        jaxsoccer.make("1v0", **overrides)
+
+
+def test_valid_edge_values_are_accepted():
+    for kw in ({"frames_per_trial": -1}, {"untouched_time": -1}, {"offense_on_ball": 5}, {"deterministic": np.bool_(True)}):
+        env, params = jaxsoccer.make("1v0", **kw)
+    with pytest.raises(ValueError, match="ball_decay"):
+        ph.PhysicsParams(ball_decay="0.9")
+
+
+@pytest.mark.parametrize(
+    "scenario,overrides,bad",
+    [
+        ("1v0", {"actions": "dash"}, lambda a: a.at[0, 0].set(jnp.nan)),
+        ("empty_goal", {}, lambda a: (a[0], a[1].at[0, 4].set(jnp.inf))),
+        ("1v0", {}, lambda a: a.at[0].set(99)),
+        ("1v0", {"actions": "any"}, lambda a: (a[0].at[0].set(-1), a[1])),
+    ],
+    ids=["dash_nan", "low_level_inf", "discrete_99", "any_minus_1"],
+)
+def test_malformed_actions_under_jit_become_no_command(scenario, overrides, bad):
+    env, params = jaxsoccer.make(scenario, **overrides)
+    space = env.action_space(params)
+    n, steps = 4, 24
+
+    def run(key):
+        obs, state = env.reset(key, params)
+
+        def body(state, k):
+            ka, ks = jax.random.split(k)
+            a = space.sample(ka)
+            a = jax.tree.map(lambda x: x, bad(a))
+            obs, state, r, term, trunc, info = env.step(ks, state, a, params)
+            return state, (obs, r, info["invalid_actions"], state.world.pos, state.world.ball_pos)
+
+        return jax.lax.scan(body, state, jax.random.split(key, steps))[1]
+
+    obs, rew, invalid, pos, ball = jax.jit(jax.vmap(run))(jax.random.split(jax.random.PRNGKey(1), n))
+    assert bool(jnp.all(invalid[..., 0])), "the malformed action was not flagged"
+    for x in (obs, rew, pos, ball):
+        assert bool(jnp.all(jnp.isfinite(x))), "a malformed action reached the state"
+
+
+def test_sanitise_passes_valid_actions_through_unchanged():
+    env, params = jaxsoccer.make("2v2", actions="low_level")
+    a = env.action_space(params).sample(jax.random.PRNGKey(0))
+    clean, invalid = act.sanitise(env.action_spec, a)
+    assert not bool(jnp.any(invalid))
+    np.testing.assert_array_equal(clean[0], a[0])
+    np.testing.assert_array_equal(clean[1], a[1])
+
+
+# ------------------------------------------------------------------------------------ the CLIs
+
+
+def test_train_refuses_abbreviated_flags_and_an_empty_out(tmp_path):
+    p = _cli(["jaxsoccer.train", "--config", SMOKE, "--seed", "3", "--out", str(tmp_path / "a")])
+    assert p.returncode == 2 and "--seed" in p.stderr and not (tmp_path / "a").exists()
+    p = _cli(["jaxsoccer.train", "--config", SMOKE, "--out", ""])
+    assert p.returncode == 2 and "--out ''" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_train_names_a_string_boolean_and_leaves_the_folder_usable(tmp_path):
+    out = tmp_path / "run"
+    p = _cli(["jaxsoccer.train", "--config", SMOKE, "--set", "env.overrides={action_mask: 'no'}", "--out", str(out), "--no-progress"])
+    assert p.returncode == 2 and "action_mask" in p.stderr and "Traceback" not in p.stderr, p.stderr[-2000:]
+    assert not out.exists() or not os.listdir(out)  # no config.yaml left to block the corrected rerun
+
+
+def test_train_out_under_a_file_is_refused(tmp_path):
+    f = tmp_path / "file"
+    f.write_text("x")
+    p = _cli(["jaxsoccer.train", "--config", SMOKE, "--out", str(f / "run")])
+    assert p.returncode == 2 and "output folder" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_force_removes_only_what_a_run_wrote(tmp_path):
+    out = tmp_path / "run"
+    (out / "checkpoints").mkdir(parents=True)
+    (out / "tensorboard" / "p0_s0").mkdir(parents=True)
+    for name in ("config.yaml", "metrics.csv", "checkpoints/latest.msgpack", "checkpoints/.tmp-x-latest.msgpack", "tensorboard/p0_s0/ev"):
+        (out / name).write_text("run")
+    (out / "checkpoints" / "mine.txt").write_text("the user's")
+    (out / "notes.md").write_text("the user's")
+    remove_run_files(str(out))
+    left = sorted(str(p.relative_to(out)) for p in out.rglob("*"))
+    assert left == ["checkpoints", "checkpoints/mine.txt", "notes.md"]
+
+
+def test_viz_refuses_bad_numbers_and_a_folder_as_out(tmp_path):
+    for args in (["--fps", "inf"], ["--scale", "1e9"], ["--hold", "-1"], ["--episodes", "0"]):
+        p = _cli(["jaxsoccer.viz", "--scenario", "1v0", "--out", str(tmp_path / "a.gif")] + args)
+        assert p.returncode == 2 and args[0] in p.stderr and "Traceback" not in p.stderr, (args, p.stderr[-500:])
+    (tmp_path / "d.gif").mkdir()
+    p = _cli(["jaxsoccer.viz", "--scenario", "1v0", "--out", str(tmp_path / "d.gif")])
+    assert p.returncode == 2 and "folder" in p.stderr
+
+
+@pytest.mark.skipif(not os.path.isdir(SHARED), reason="the shared conformance cases are not beside the repository")
+def test_conformance_json_report_of_a_failing_case(tmp_path):
+    with open(os.path.join(SHARED, "a_dash100_x20_then_idle10.json")) as f:
+        case = json.load(f)
+    case["frames"][5]["player"]["x"] += 0.5  # a recording the physics cannot reproduce
+    bad = tmp_path / "bad_case.json"
+    bad.write_text(json.dumps(case))
+    report = tmp_path / "missing" / "folder" / "report.json"
+    p = _cli(["jaxsoccer.conformance", str(bad), "--json", str(report)])
+    assert p.returncode == 1 and "FAIL" in p.stdout and "Traceback" not in p.stderr, p.stderr[-2000:]
+    data = json.loads(report.read_text())
+    assert data["trajectories"][0]["passed"] is False
+    p = _cli(["jaxsoccer.conformance", str(bad), "--json", str(tmp_path)])
+    assert p.returncode == 2 and "folder" in p.stderr
