@@ -33,6 +33,9 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
 GOLDEN = os.path.join(HERE, "data", "golden.json")
 STEPS = 48
+# info keys added after the digests were recorded: left out of the digest (their own tests check
+# them), so that everything the env returned before is still compared bit for bit
+ADDED_INFO_KEYS = ("invalid_actions",)
 BATCH = 3
 
 # (case name, scenario, make() overrides): every named scenario with its defaults, every action
@@ -140,7 +143,8 @@ def rollout_digest(scenario: str, overrides: dict) -> str:
             ka, ks = jax.random.split(k)
             action = space.sample(ka)
             out = env.step(ks, state, action, params)
-            return out[1], (action, out[0], out[2], out[3], out[4], out[5])
+            info = {k: v for k, v in out[5].items() if k not in ADDED_INFO_KEYS}
+            return out[1], (action, out[0], out[2], out[3], out[4], info)
 
         state, trace = jax.lax.scan(body, state, jax.random.split(k1, STEPS))
         return obs, state, trace
