@@ -31,6 +31,10 @@ import numpy as np  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(HERE)
+sys.path.insert(0, ROOT)  # run as a script from tests/: the repository's benchmarks package
+
+from benchmarks.common import machine_info  # noqa: E402
+
 GOLDEN = os.path.join(HERE, "data", "golden.json")
 STEPS = 48
 # info keys added after the digests were recorded: left out of the digest (their own tests check
@@ -102,16 +106,7 @@ def fingerprint() -> str:
     """jax / jaxlib versions and the CPU model: what the bits of an XLA CPU program depend on."""
     import jaxlib
 
-    cpu = platform.processor() or platform.machine()
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    cpu = line.split(":", 1)[1].strip()
-                    break
-    except OSError:
-        pass
-    return f"jax {jax.__version__} / jaxlib {jaxlib.__version__} / {platform.machine()} / {cpu}"
+    return f"jax {jax.__version__} / jaxlib {jaxlib.__version__} / {platform.machine()} / {machine_info()['cpu'] or 'unknown CPU'}"
 
 
 def digest(tree) -> str:
