@@ -64,9 +64,9 @@ def test_valid_edge_values_are_accepted():
     "scenario,overrides,bad",
     [
         ("1v0", {"actions": "dash"}, lambda a: a.at[0, 0].set(jnp.nan)),
-        ("empty_goal", {}, lambda a: (a[0], a[1].at[0, 4].set(jnp.inf))),
+        pytest.param("empty_goal", {}, lambda a: (a[0], a[1].at[0, 4].set(jnp.inf)), marks=pytest.mark.slow),
         ("1v0", {}, lambda a: a.at[0].set(99)),
-        ("1v0", {"actions": "any"}, lambda a: (a[0].at[0].set(-1), a[1])),
+        pytest.param("1v0", {"actions": "any"}, lambda a: (a[0].at[0].set(-1), a[1]), marks=pytest.mark.slow),
     ],
     ids=["dash_nan", "low_level_inf", "discrete_99", "any_minus_1"],
 )

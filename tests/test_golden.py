@@ -1,7 +1,7 @@
 """Golden digests: fixed-key rollouts and short training runs are bit-identical to the recorded
 ones (``tests/golden.py``). A refactor that moves code must leave every digest unchanged.
 
-The default run checks a few cases that between them reach the physics, every behaviour (HFO's
+The default run checks two cases that between them reach the physics, every behaviour (HFO's
 whole action vocabulary), the scripted players of both teams, the referee, rewards, features and
 one learner; ``-m slow`` checks all of them. Each check runs in its own process so that XLA flags
 set by other tests cannot change the bits.
@@ -14,7 +14,7 @@ import sys
 import pytest
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-DEFAULT_CASES = "2v2/any,defense_1v2,dqn"
+DEFAULT_CASES = "2v2/any,dqn"
 
 
 def _check(cases=None):
