@@ -123,10 +123,19 @@ def load_run(run_dir: str):
             meta = json.load(fh)
     except (OSError, ValueError) as e:
         raise ValueError(f"cannot read {meta_path}: {e}") from None
-    cfg = C.from_dict(meta["config"])
+    if not isinstance(meta, dict) or not isinstance(meta.get("config"), dict) or not isinstance(meta.get("grid_points"), list):
+        raise ValueError(f"{meta_path} is not a policy description written by jaxsoccer.train (it needs 'config' and 'grid_points')")
+    try:
+        cfg = C.from_dict(meta["config"])
+    except C.ConfigError as e:
+        raise ValueError(f"{meta_path}: its config is not valid: {e}") from None
     trainer = make_train(cfg)
     template = policy_template(trainer, len(meta["grid_points"]), cfg.train.seeds)
     policy = checkpoint.load(params_path, template)
+    got = [np.shape(x) for x in jax.tree_util.tree_leaves(policy)]
+    want = [np.shape(x) for x in jax.tree_util.tree_leaves(template)]
+    if got != want:
+        raise ValueError(f"{params_path} holds a network of other shapes than {meta_path}'s config builds (another run's file?)")
     return trainer, policy, meta
 
 
@@ -149,6 +158,9 @@ def summary_line(report: Dict) -> str:
     return "\n".join(parts)
 
 
+MAX_EVAL_EPISODES = 1_000_000  # episodes of one evaluation: they run as one batch of envs
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     ap = argparse.ArgumentParser(allow_abbrev=False, prog="python -m jaxsoccer.evaluate", description=__doc__.split("\n")[0])
     ap.add_argument("--run", required=True, help="a folder written by python -m jaxsoccer.train")
@@ -164,6 +176,10 @@ def main(argv: Optional[List[str]] = None) -> int:
         cfg = trainer.cfg
         episodes = args.episodes or cfg.train.eval_episodes
         seed = cfg.train.seed if args.seed is None else args.seed
+        if not 0 <= seed < 2**32:
+            raise ValueError(f"--seed {seed} is out of range; allowed: 0 <= seed < 2**32")
+        if episodes > MAX_EVAL_EPISODES:
+            raise ValueError(f"--episodes {episodes:,} is more than {MAX_EVAL_EPISODES:,}: every episode is one env of a single batched rollout")
         report = evaluate_policy(trainer, policy, episodes, seed, meta["grid_points"], args.epsilon)
         report_path = args.output or os.path.join(args.run, "eval.json")
         write_report(report_path, report)

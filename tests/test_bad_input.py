@@ -162,3 +162,47 @@ def test_conformance_json_report_of_a_failing_case(tmp_path):
     assert data["trajectories"][0]["passed"] is False
     p = _cli(["jaxsoccer.conformance", str(bad), "--json", str(tmp_path)])
     assert p.returncode == 2 and "folder" in p.stderr
+
+
+# ------------------------------------------------------------------------------ config and runs
+
+
+@pytest.mark.parametrize(
+    "sets,named",
+    [
+        (["algo.learning_starts=8000"], "algo.learning_starts"),
+        (["algo.buffer_size=8"], "algo.buffer_size"),
+        (["algo.epsilon.end=1.5"], "algo.epsilon.end"),
+        (["train.num_envs='16'"], "train.num_envs"),
+    ],
+)
+def test_config_cross_field_rules(sets, named):
+    from jaxsoccer.algos import config as C
+
+    with pytest.raises(C.ConfigError, match=named.replace(".", r"\.")):
+        C.load_config(SMOKE, sets)
+
+
+def test_duplicate_yaml_keys_are_an_error(tmp_path):
+    from jaxsoccer.algos import config as C
+
+    text = open(SMOKE).read() + "\ntrain:\n  seeds: 2\n"
+    with pytest.raises(C.ConfigError, match="duplicate key 'train'"):
+        C.loads(text)
+
+
+def test_evaluate_names_a_policy_json_without_config(tmp_path):
+    (tmp_path / "policy.json").write_text(json.dumps({"grid_points": [{}]}))
+    (tmp_path / "policy.msgpack").write_bytes(b"")
+    p = _cli(["jaxsoccer.evaluate", "--run", str(tmp_path)])
+    assert p.returncode == 2 and "config" in p.stderr and "Traceback" not in p.stderr, p.stderr[-1000:]
+
+
+def test_gymnasium_env_refuses_to_step_after_close():
+    import gymnasium
+
+    env = gymnasium.make("jaxsoccer/HFO-1v0-v0")
+    env.reset(seed=0)
+    env.close()
+    with pytest.raises(RuntimeError, match="closed"):
+        env.step(env.action_space.sample())

@@ -32,7 +32,18 @@ class ConfigError(ValueError):
 # YAML loading (floats such as 1e-4 parse as numbers, which plain PyYAML reads as strings)
 # ---------------------------------------------------------------------------------------------
 class _Loader(yaml.SafeLoader):
-    pass
+    """YAML with jaxsoccer's float rule (``1e-4`` is a number) and no duplicate keys."""
+
+    def construct_mapping(self, node, deep=False):
+        seen = {}
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.constructor.ConstructorError(
+                    None, None, f"duplicate key {key!r} (first at line {seen[key] + 1}); a key may appear once per mapping", key_node.start_mark
+                )
+            seen[key] = key_node.start_mark.line
+        return super().construct_mapping(node, deep=deep)
 
 
 _FLOAT_RE = re.compile(
@@ -388,9 +399,16 @@ def _parse_sweep(path, v):
 
 
 def _cross_checks(cfg: Config):
-    a, _t = cfg.algo, cfg.train
+    a = cfg.algo
     if a.epsilon.end > a.epsilon.start and a.epsilon.schedule in ("linear", "step"):
         raise ConfigError(f"algo.epsilon.end: got {a.epsilon.end!r}, allowed: a value <= algo.epsilon.start ({a.epsilon.start!r})")
+    t = cfg.train
+    if a.learning_starts >= t.total_env_steps:
+        raise ConfigError(
+            f"algo.learning_starts: got {a.learning_starts!r}, allowed: < train.total_env_steps ({t.total_env_steps}); the run would end before its first update"
+        )
+    if a.buffer_size < t.num_envs:
+        raise ConfigError(f"algo.buffer_size: got {a.buffer_size!r}, allowed: >= train.num_envs ({t.num_envs}), one vectorised step")
     if a.buffer_size < a.batch_size:
         raise ConfigError(f"algo.buffer_size: got {a.buffer_size!r}, allowed: >= algo.batch_size ({a.batch_size})")
     if a.n_step > a.buffer_size:

@@ -305,7 +305,7 @@ class JaxSoccerGymEnv(_Adapter, gymnasium.Env):
 
     def step(self, action):
         if self._state is None:
-            raise RuntimeError("call reset() before step()")
+            raise RuntimeError("the env is not reset (or was closed): call reset() before step()")
         a = self._action_arrays(action)
         self._key, obs, self._state, reward, term, trunc, info = self._fns.step(self._key, self._state, a, self.params)
         reward = np.asarray(reward)
@@ -313,6 +313,11 @@ class JaxSoccerGymEnv(_Adapter, gymnasium.Env):
         self._status = info["status"]
         r = float(reward[0]) if self._squeeze else float(np.mean(reward))
         return self._obs(obs, 0), r, bool(term), bool(trunc), info
+
+    def close(self):
+        """Release the game: ``step`` raises until the next ``reset``."""
+        self._state = None
+        super().close()
 
     @property
     def state(self):
@@ -456,7 +461,7 @@ class JaxSoccerVectorEnv(_Adapter, gymnasium.vector.VectorEnv):
 
     def step(self, actions):
         if self._state is None:
-            raise RuntimeError("call reset() before step()")
+            raise RuntimeError("the env is not reset (or was closed): call reset() before step()")
         a = self._batched_actions(actions)
         self._keys, obs, self._state, reward, term, trunc, final_obs, info, merged = self._fns.vstep(self._keys, self._state, a, self.params)
         obs, reward, term, trunc, final_obs, info, merged = jax.device_get((obs, reward, term, trunc, final_obs, info, merged))
