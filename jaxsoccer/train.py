@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import hashlib
 import io
 import json
 import os
@@ -41,7 +42,7 @@ import numpy as np
 from tqdm import tqdm
 
 from jaxsoccer.algos import config as C
-from jaxsoccer.algos.loop import Trainer, make_train  # noqa: F401  (re-exported: jaxsoccer.train.make_train)
+from jaxsoccer.algos.loop import Trainer, make_train, static_key  # noqa: F401  (re-exported: jaxsoccer.train.make_train)
 from jaxsoccer.evaluate import evaluate_policy, seed_keys, summary_line, write_report, zeros_like_shapes
 from jaxsoccer.util import checkpoint
 
@@ -73,7 +74,7 @@ def _config_diff(a: C.Config, b: C.Config) -> List[str]:
 def _written_by_a_run(folder: str, name: str) -> bool:
     """Whether ``name`` inside a run's ``checkpoints/`` or ``tensorboard/`` folder is the run's own."""
     if folder == "checkpoints":
-        return name == "latest.msgpack" or name.startswith(".tmp-")  # the checkpoint and an interrupted write of it
+        return name in ("latest.msgpack", "latest.json") or name.startswith(".tmp-")  # the checkpoint and an interrupted write of it
     return re.fullmatch(r"p\d+_s\d+", name) is not None  # tensorboard/p<point>_s<seed>/
 
 
@@ -173,15 +174,30 @@ def write_metrics_csv(path: str, rows: List[Dict]) -> None:
     checkpoint.atomic_write_text(path, buf.getvalue())
 
 
-def read_metrics_csv(path: str, before_chunk: int) -> List[Dict]:
+def read_metrics_csv(path: str, before_chunk: int, rows_per_chunk: int = None) -> List[Dict]:
+    """The rows of chunks ``< before_chunk``. With ``rows_per_chunk`` (grid points x seeds) every one
+    of those chunks must be there in full, else a ValueError says which are missing: a resumed
+    run never silently loses part of its history."""
     if not os.path.isfile(path):
+        if rows_per_chunk and before_chunk > 0:
+            raise ValueError(f"cannot resume: {path} is missing but the checkpoint is at chunk {before_chunk}; restore it, or start over with --force")
         return []
-    with open(path, newline="", encoding="utf-8") as fh:
-        rows = list(csv.DictReader(fh))
-    out = []
-    for r in rows:
-        if int(r["chunk"]) < before_chunk:
-            out.append({k: _num(v) for k, v in r.items()})
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            rows = list(csv.DictReader(fh))
+        out = [{k: _num(v) for k, v in r.items()} for r in rows if int(r["chunk"]) < before_chunk]
+    except (ValueError, TypeError, KeyError, csv.Error) as e:
+        raise ValueError(f"cannot resume: {path} is damaged ({type(e).__name__}: {e}); restore it, or start over with --force") from None
+    if rows_per_chunk:
+        counts = {}
+        for r in out:
+            counts[int(r["chunk"])] = counts.get(int(r["chunk"]), 0) + 1
+        missing = [c for c in range(before_chunk) if counts.get(c, 0) != rows_per_chunk]
+        if missing:
+            raise ValueError(
+                f"cannot resume: {path} lacks the rows of chunk(s) {', '.join(map(str, missing))} (the checkpoint is at chunk {before_chunk}); "
+                "restore the file, or start over with --force"
+            )
     return out
 
 
@@ -321,10 +337,16 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
         return round(prior_s + time.time() - t_start, 2)
 
     if resume:
+        _check_checkpoint_card(ckpt_path, cfg)
         template = {"chunk": np.int64(0), "runner": _runner_template(trainer, keys, hp)}
         state = checkpoint.load(ckpt_path, template)
         start, runner = int(state["chunk"]), state["runner"]
-        rows = read_metrics_csv(metrics_path, start)
+        if start > trainer.num_chunks:
+            raise ValueError(
+                f"cannot resume: the checkpoint is at chunk {start} ({start * trainer.chunk_env_steps:,} env steps per seed), past this budget of "
+                f"{trainer.num_chunks} chunk(s) (train.total_env_steps = {cfg.train.total_env_steps:,}); raise train.total_env_steps"
+            )
+        rows = read_metrics_csv(metrics_path, start, n_points * n_seeds)
         log(f"resuming {out} at chunk {start}/{trainer.num_chunks}")
     else:
         start, rows = 0, []
@@ -361,6 +383,7 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
         write_metrics_csv(metrics_path, rows)
         if (c + 1) % cfg.train.checkpoint_every == 0 or c + 1 == trainer.num_chunks:
             checkpoint.save(ckpt_path, {"chunk": np.int64(c + 1), "runner": runner})
+            checkpoint.atomic_write_text(_card_path(ckpt_path), json.dumps({"chunk": c + 1, "config_key": _config_key(cfg)}) + "\n")
             status("running", chunk=c + 1, wall_time_total_s=total_s())
     bar.close()
     tb.close()
@@ -397,6 +420,32 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
     log(summary_line(report))
     log(f"wrote {out} ({time.time() - t_start:.1f} s; {sps:,.0f} env steps/s in the training loop, compile included)")
     return report
+
+
+def _card_path(ckpt_path: str) -> str:
+    return os.path.splitext(ckpt_path)[0] + ".json"
+
+
+def _config_key(cfg: C.Config) -> str:
+    """A fingerprint of what the checkpoint's arrays depend on (the static config)."""
+    return hashlib.sha256(static_key(cfg).encode()).hexdigest()[:16]
+
+
+def _check_checkpoint_card(ckpt_path: str, cfg: C.Config) -> None:
+    """Refuse, before any compile, a checkpoint written by a run of another config (its card
+    ``latest.json`` beside it; checkpoints of older versions have none and are not checked)."""
+    card = _card_path(ckpt_path)
+    if not os.path.isfile(card):
+        return
+    try:
+        with open(card, encoding="utf-8") as fh:
+            key = json.load(fh).get("config_key")
+    except (OSError, ValueError, AttributeError):
+        return
+    if key is not None and key != _config_key(cfg):
+        raise ValueError(
+            f"cannot resume: {ckpt_path} was written by a run of another config (fingerprint {key}, this config {_config_key(cfg)}); use --force or another --out"
+        )
 
 
 def _forget_failed_start(out: str) -> None:

@@ -206,3 +206,26 @@ def test_gymnasium_env_refuses_to_step_after_close():
     env.close()
     with pytest.raises(RuntimeError, match="closed"):
         env.step(env.action_space.sample())
+
+
+def test_resume_never_loses_history_nor_takes_a_foreign_or_overrun_checkpoint(tmp_path):
+    from jaxsoccer import train
+
+    probe = os.path.join(ROOT, "configs", "smoke_probe.yaml")
+    out = str(tmp_path / "run")
+    base = ["--config", probe, "--no-progress", "--out", out]
+    assert train.main(base + ["--set", "train.total_env_steps=1600"]) == 0  # two chunks of 800
+    metrics = os.path.join(out, "metrics.csv")
+    lines = open(metrics).read().splitlines()
+    open(metrics, "w").write("\n".join(lines[:3]) + "\n")  # header + chunk 0 (2 seeds): chunk 1 lost
+    assert train.main(base + ["--resume"]) == 2  # refused: the history would lose chunk 1
+    open(metrics, "w").write("\n".join(lines) + "\n")
+    assert train.main(base + ["--resume", "--set", "train.total_env_steps=800"]) == 2  # checkpoint past the budget
+    card = os.path.join(out, "checkpoints", "latest.json")
+    info = json.load(open(card))
+    json.dump(dict(info, config_key="0" * 16), open(card, "w"))
+    assert train.main(base + ["--resume"]) == 2  # a checkpoint of another config
+    json.dump(info, open(card, "w"))
+    assert train.main(base + ["--resume"]) == 0
+    chunks = [int(r.split(",")[2]) for r in open(metrics).read().splitlines()[1:]]
+    assert chunks == [0, 0, 1, 1, 2, 2]
