@@ -407,10 +407,10 @@ def _cross_checks(cfg: Config):
         raise ConfigError(
             f"algo.learning_starts: got {a.learning_starts!r}, allowed: < train.total_env_steps ({t.total_env_steps}); the run would end before its first update"
         )
-    if a.buffer_size < t.num_envs:
-        raise ConfigError(f"algo.buffer_size: got {a.buffer_size!r}, allowed: >= train.num_envs ({t.num_envs}), one vectorised step")
     if a.buffer_size < a.batch_size:
         raise ConfigError(f"algo.buffer_size: got {a.buffer_size!r}, allowed: >= algo.batch_size ({a.batch_size})")
+    if a.buffer_size < t.num_envs:
+        raise ConfigError(f"algo.buffer_size: got {a.buffer_size!r}, allowed: >= train.num_envs ({t.num_envs}), one vectorised step")
     if a.n_step > a.buffer_size:
         raise ConfigError(f"algo.n_step: got {a.n_step!r}, allowed: <= algo.buffer_size ({a.buffer_size})")
     if a.advantage_learning > 0 and a.name != "dqn":
