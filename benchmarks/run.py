@@ -309,6 +309,12 @@ def main(argv=None):
     bad = [n for n in names if n not in SUITE]
     if bad:
         ap.error(f"unknown benchmark(s) {bad}; choose from {', '.join(SUITE)}")
+    if a.quick and a.only is not None:
+        full_only = [n for n in names if SUITE[n][2] is None]
+        if full_only:
+            ap.error(
+                f"benchmark(s) {', '.join(full_only)} have no --quick form; run them without --quick, or choose from {', '.join(n for n in SUITE if SUITE[n][2] is not None)}"
+            )
     os.makedirs(RESULTS, exist_ok=True)
     mem = {}
     failed = []

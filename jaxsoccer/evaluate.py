@@ -79,6 +79,7 @@ def evaluate_policy(trainer: Trainer, policy, episodes: int, seed: int, points: 
 def _report(cfg: C.Config, o: Dict[str, np.ndarray], point: Dict, trainer: Trainer) -> Dict:
     fin = o["finished"].astype(bool)  # (S, N)
     n = int(fin.sum())
+
     status = o["status"][fin]
     goals = int((status == common.GOAL).sum())
     lo, hi = wilson_interval(goals, n)
@@ -143,6 +144,17 @@ def write_report(path: str, report: Dict) -> None:
     checkpoint.atomic_write_text(path, json.dumps(report, indent=2, allow_nan=True) + "\n")
 
 
+def unfinished_warning(report: Dict, cfg: C.Config) -> Optional[str]:
+    """A message when no evaluation episode finished (the goal rate is then NaN), else None."""
+    reps = report["sweep"] if "sweep" in report else [report]
+    if all(r["episodes"] > 0 for r in reps):
+        return None
+    return (
+        f"no evaluation episode finished within train.eval_max_steps = {cfg.train.eval_max_steps} steps, so there is no goal rate; "
+        "raise it (a finished run is re-evaluated by --resume --set train.eval_max_steps=N)"
+    )
+
+
 def summary_line(report: Dict) -> str:
     reps = report["sweep"] if "sweep" in report else [report]
     parts = []
@@ -181,6 +193,9 @@ def main(argv: Optional[List[str]] = None) -> int:
         if episodes > MAX_EVAL_EPISODES:
             raise ValueError(f"--episodes {episodes:,} is more than {MAX_EVAL_EPISODES:,}: every episode is one env of a single batched rollout")
         report = evaluate_policy(trainer, policy, episodes, seed, meta["grid_points"], args.epsilon)
+        warning = unfinished_warning(report, cfg)
+        if warning:
+            raise ValueError(warning)
         report_path = args.output or os.path.join(args.run, "eval.json")
         write_report(report_path, report)
     except ValueError as e:

@@ -43,7 +43,7 @@ from tqdm import tqdm
 
 from jaxsoccer.algos import config as C
 from jaxsoccer.algos.loop import Trainer, make_train, static_key  # noqa: F401  (re-exported: jaxsoccer.train.make_train)
-from jaxsoccer.evaluate import evaluate_policy, seed_keys, summary_line, write_report, zeros_like_shapes
+from jaxsoccer.evaluate import evaluate_policy, seed_keys, summary_line, unfinished_warning, write_report, zeros_like_shapes
 from jaxsoccer.util import checkpoint
 
 RUN_FILES = ("config.yaml", "metrics.csv", "checkpoints", "policy.msgpack", "policy.json", "eval.json", "learning_curve.png", "run.json", "tensorboard")
@@ -418,6 +418,9 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
         env_steps_per_s=round(sps, 1),
     )
     log(summary_line(report))
+    warning = unfinished_warning(report, cfg)
+    if warning:
+        log("warning: " + warning)
     log(f"wrote {out} ({time.time() - t_start:.1f} s; {sps:,.0f} env steps/s in the training loop, compile included)")
     return report
 

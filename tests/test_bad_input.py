@@ -229,3 +229,23 @@ def test_resume_never_loses_history_nor_takes_a_foreign_or_overrun_checkpoint(tm
     assert train.main(base + ["--resume"]) == 0
     chunks = [int(r.split(",")[2]) for r in open(metrics).read().splitlines()[1:]]
     assert chunks == [0, 0, 1, 1, 2, 2]
+
+
+@pytest.mark.slow
+def test_evaluate_refuses_a_report_without_finished_episodes(tmp_path):
+    from jaxsoccer.algos import config as C
+    from jaxsoccer.algos.loop import make_train
+    from jaxsoccer.evaluate import policy_template
+    from jaxsoccer.util import checkpoint
+
+    cfg = C.load_config(SMOKE, ["train.eval_max_steps=1", "train.eval_episodes=4"])
+    trainer = make_train(cfg)
+    points, _ = trainer.grid()
+    checkpoint.save(str(tmp_path / "policy.msgpack"), policy_template(trainer, len(points), cfg.train.seeds))
+    meta = {"format": "jaxsoccer-policy-1", "learner": "dqn", "config": C.to_dict(cfg), "grid_points": points, "seeds": cfg.train.seeds}
+    (tmp_path / "policy.json").write_text(json.dumps(meta))
+    p = _cli(["jaxsoccer.evaluate", "--run", str(tmp_path)])
+    assert p.returncode == 2 and "eval_max_steps" in p.stderr and "Traceback" not in p.stderr, p.stderr[-1000:]
+    assert not (tmp_path / "eval.json").exists()
+    p = _cli(["benchmarks.run", "--quick", "--only", "profile"])
+    assert p.returncode == 2 and "no --quick form" in p.stderr
