@@ -249,3 +249,19 @@ def test_evaluate_refuses_a_report_without_finished_episodes(tmp_path):
     assert not (tmp_path / "eval.json").exists()
     p = _cli(["benchmarks.run", "--quick", "--only", "profile"])
     assert p.returncode == 2 and "no --quick form" in p.stderr
+
+
+@pytest.mark.parametrize(
+    "build,named",
+    [
+        (lambda: ph.new_world(2, side=[1]), "side"),
+        (lambda: ph.new_world(2, side=[1, 5]), "side"),
+        (lambda: ph.Commands.make([99, 0]), "kind"),
+        (lambda: ph.Commands.make([ph.DASH], power=float("nan")), "power"),
+        (lambda: ph.Commands.make([ph.TURN], angle=float("inf")), "angle"),
+    ],
+    ids=["side_shape", "side_value", "kind_99", "power_nan", "angle_inf"],
+)
+def test_physics_constructors_name_bad_values(build, named):
+    with pytest.raises(ValueError, match=named):
+        build()

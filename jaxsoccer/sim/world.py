@@ -88,6 +88,11 @@ def new_world(
     def full(v, d=dt):
         return jnp.broadcast_to(jnp.asarray(v, d), (P,))
 
+    for name, v in (("side", side), ("unum", unum), ("goalie", goalie), ("enabled", enabled)):
+        if v is not None and np.ndim(v) > 0 and np.shape(v) != (P,):
+            raise ValueError(f"new_world: {name} has shape {np.shape(v)}; give a scalar or one value per player ({P},)")
+    if side is not None and not isinstance(side, jax.core.Tracer) and not np.all(np.isin(np.asarray(side), (LEFT, RIGHT))):
+        raise ValueError(f"new_world: side = {np.asarray(side).tolist()}; allowed: {LEFT} (left, offense) or {RIGHT} (right, defense)")
     side = full(LEFT if side is None else side, jnp.int32)
     return World(
         ball_pos=jnp.zeros((2,), dt),
@@ -192,6 +197,15 @@ class Commands:
         """Broadcast the arguments to one common shape: ``(P,)`` for one cycle, ``(T, P)`` for a
         rollout. ``num_players`` fixes the last axis when every argument is a scalar."""
         dt = float_dtype() if dtype is None else dtype
+        if not isinstance(kind, jax.core.Tracer):
+            k = np.asarray(kind)
+            if k.dtype.kind not in "iu" or np.any((k < NONE) | (k > CATCH)):
+                raise ValueError(
+                    f"Commands.make: kind = {k.tolist()}; allowed: integers {NONE}..{CATCH} ({', '.join(f'{i} {n}' for i, n in enumerate(COMMAND_NAMES))})"
+                )
+        for name, v in (("power", power), ("angle", angle)):
+            if not isinstance(v, jax.core.Tracer) and not np.all(np.isfinite(np.asarray(v, np.float64))):
+                raise ValueError(f"Commands.make: {name} = {np.asarray(v).tolist()} is not finite")
         args = [kind, power, angle, foul, tackle_outcome, catch_outcome, catch_collision]
         shape = np.broadcast_shapes(*[np.shape(a) for a in args])
         if num_players is not None:
