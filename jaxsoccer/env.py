@@ -80,7 +80,6 @@ class SoccerEnv:
 
     # ------------------------------------------------------------------------------ spaces
     def observation_space(self, params=None):
-
         if self.cfg.obs == "pixels":
             return pixels.observation_space(self.cfg, self.layout)
         lo, hi = features.feature_bounds(self.cfg, self.layout)  # (A, dim) each
@@ -99,7 +98,6 @@ class SoccerEnv:
         tests of the features follow its physics; default HFO's)."""
         if self.cfg.obs == "pixels":
             return pixels.observe(state, self.cfg, self.layout)
-
         return features.observe(state, self.cfg, self.layout, None if params is None else params.physics)
 
     def action_mask(self, state: EnvState, params: EnvParams = None):

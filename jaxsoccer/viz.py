@@ -74,7 +74,6 @@ def scenario_policy(scenario: str, policy: str, **overrides):
 
 
 def _zeros_action(space):
-
     if isinstance(space, js.Tuple):
         return tuple(_zeros_action(s) for s in space.spaces)
     return jax.ShapeDtypeStruct(space.shape, space.dtype)

@@ -123,7 +123,6 @@ class Case:
 
 
 def _params_from_case(raw):
-
     fields = {f.name for f in dataclasses.fields(PhysicsParams)}
     over = {}
     prm = raw.get("params", {})
@@ -241,7 +240,6 @@ def _hidden_state(case: Case):
 
 
 def _world_from_frame(case: Case, frame, hidden_row, params, dtype):
-
     P = len(case.slots)
     recs = {(p["side"], int(p["unum"])): p for p in _frame_players(frame, case.raw)}
     pos = np.zeros((P, 2))

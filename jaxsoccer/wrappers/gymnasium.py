@@ -183,7 +183,6 @@ class _Compiled:
 
 
 def _term_names(env):
-
     return tuple(rewards.term_names(env.cfg.reward))
 
 
@@ -201,7 +200,6 @@ class _Adapter:
     """What the single and the vector adapter share: the env, spaces and conversions."""
 
     def _setup(self, scenario, overrides):
-
         if not isinstance(scenario, str):
             raise ValueError(f"scenario must be a registered scenario name, got {scenario!r}")
         self.scenario = scenario
