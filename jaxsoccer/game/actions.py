@@ -209,6 +209,7 @@ def validate(spec: ActionSpec, action):
         if not isinstance(action, (tuple, list)) or len(action) != 2:
             raise ValueError(f"{spec.mode} actions are a tuple (types ({A},) int, params ({A}, k) float), got {type(action).__name__}")
         t, p = jnp.asarray(action[0]), jnp.asarray(action[1])
+        _check_finite(action[1], "action parameters")
         k = {"low_level": 6, "mid_level": 7, "any": 3}[spec.mode]
         if spec.mode == "any":
             if t.shape != (A,) or p.shape != (A, k):
@@ -230,6 +231,13 @@ def validate(spec: ActionSpec, action):
     a = jnp.asarray(action)
     if a.shape != (A, k):
         raise ValueError(f"{spec.mode} actions have shape ({A}, {k}), got {a.shape}")
+    _check_finite(action, f"{spec.mode} actions")
+
+
+def _check_finite(x, what):
+    """Concrete (not traced) values only: under ``jit`` :func:`sanitise` handles them."""
+    if not isinstance(x, jax.core.Tracer) and not np.all(np.isfinite(np.asarray(x, np.float64))):
+        raise ValueError(f"{what} must be finite, got {np.asarray(x).tolist()}")
 
 
 def sanitise(spec: ActionSpec, action):
