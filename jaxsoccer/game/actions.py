@@ -457,45 +457,36 @@ def _scatter(world, P, slots, kind, power, angle):
     return ph.Commands.make(full_kind, full_pow, full_ang, dtype=world.pos.dtype)
 
 
+# HFO action id -> (the behaviour in jaxsoccer.behaviours, which of mate / opp / target / speed it takes)
+_BEHAVIOURS = {
+    MOVE: ("move", ()),
+    SHOOT: ("shoot", ()),
+    PASS: ("pass_to", ("mate",)),
+    DRIBBLE: ("dribble", ()),
+    GO_TO_BALL: ("go_to_ball", ()),
+    INTERCEPT: ("intercept_behaviour", ()),
+    REORIENT: ("reorient", ()),
+    NOOP: ("noop", ()),
+    CATCH: ("catch", ()),
+    REDUCE_ANGLE_TO_GOAL: ("reduce_angle_to_goal", ()),
+    DEFEND_GOAL: ("defend_goal", ()),
+    MARK_PLAYER: ("mark_player", ("opp",)),
+    KICK_TO: ("kick_to", ("target", "speed")),
+    MOVE_TO: ("move_to", ("target",)),
+    DRIBBLE_TO: ("dribble_to_behaviour", ("target",)),
+    GO_TO_BALL_THESIS: ("go_to_ball_thesis", ()),
+    DEFEND_GOAL_THESIS: ("defend_goal_thesis", ()),
+    BLOCK: ("block", ()),
+}
+
+
 def _behaviour(skills, b, ctx, i, mate, opp, target, speed):
     """The behaviour with HFO action id ``b`` for player ``i`` as a skills.BodyCmd."""
-    if b == MOVE:
-        return skills.move(ctx, i)
-    if b == SHOOT:
-        return skills.shoot(ctx, i)
-    if b == PASS:
-        return skills.pass_to(ctx, i, mate)
-    if b == DRIBBLE:
-        return skills.dribble(ctx, i)
-    if b == GO_TO_BALL:
-        return skills.go_to_ball(ctx, i)
-    if b == INTERCEPT:
-        return skills.intercept_behaviour(ctx, i)
-    if b == REORIENT:
-        return skills.reorient(ctx, i)
-    if b == NOOP:
-        return skills.noop(ctx, i)
-    if b == CATCH:
-        return skills.catch(ctx, i)
-    if b == REDUCE_ANGLE_TO_GOAL:
-        return skills.reduce_angle_to_goal(ctx, i)
-    if b == DEFEND_GOAL:
-        return skills.defend_goal(ctx, i)
-    if b == MARK_PLAYER:
-        return skills.mark_player(ctx, i, opp)
-    if b == KICK_TO:
-        return skills.kick_to(ctx, i, target, speed)
-    if b == MOVE_TO:
-        return skills.move_to(ctx, i, target)
-    if b == DRIBBLE_TO:
-        return skills.dribble_to_behaviour(ctx, i, target)
-    if b == GO_TO_BALL_THESIS:
-        return skills.go_to_ball_thesis(ctx, i)
-    if b == DEFEND_GOAL_THESIS:
-        return skills.defend_goal_thesis(ctx, i)
-    if b == BLOCK:
-        return skills.block(ctx, i)
-    raise ValueError(f"action {ACTION_STRINGS[b]} is not available as a behaviour")
+    if b not in _BEHAVIOURS:
+        raise ValueError(f"action {ACTION_STRINGS[b]} is not available as a behaviour")
+    name, extra = _BEHAVIOURS[b]
+    given = {"mate": mate, "opp": opp, "target": target, "speed": speed}
+    return getattr(skills, name)(ctx, i, *(given[a] for a in extra))
 
 
 def action_mask(spec: ActionSpec, world, layout, physics=None):

@@ -99,16 +99,23 @@ def start_trial(key, state: EnvState, params: EnvParams, layout: Layout) -> EnvS
         ball_coll_post=jnp.asarray(False),
     )
     return state.replace(
+        **_trial_start_fields(w, layout),
+        trials=state.trials + 1,
+        npc_memory=jnp.zeros_like(state.npc_memory),
+    )
+
+
+def _trial_start_fields(w, layout: Layout) -> dict:
+    """The EnvState fields every trial starts from, for the spawned world ``w``."""
+    return dict(
         world=w,
         ball_prev=w.ball_pos,
         take_time=jnp.asarray(0, jnp.int32),
         untouched=jnp.asarray(0, jnp.int32),
         holder=jnp.asarray(-1, jnp.int32),
         trial_time=jnp.asarray(0, jnp.int32),
-        trials=state.trials + 1,
         first_obs=jnp.asarray(True),
         stats=EpisodeStats.zeros(layout.num_players),
-        npc_memory=jnp.zeros_like(state.npc_memory),
     )
 
 
@@ -210,17 +217,10 @@ def new_state(key, params: EnvParams, layout: Layout, dtype=None) -> EnvState:
     w = w.replace(body=jax.random.uniform(kb, (P,), w.body.dtype, -jnp.pi, jnp.pi))
     A = layout.num_agents
     st = EnvState(
-        world=w,
-        ball_prev=w.ball_pos,
-        take_time=jnp.asarray(0, jnp.int32),
-        untouched=jnp.asarray(0, jnp.int32),
-        holder=jnp.asarray(-1, jnp.int32),
-        trial_time=jnp.asarray(0, jnp.int32),
+        **_trial_start_fields(w, layout),
         trials=jnp.asarray(0, jnp.int32),
         last_action_ok=jnp.zeros((A,), bool),
-        first_obs=jnp.asarray(True),
         npc_memory=jnp.zeros((P, 4), w.pos.dtype),
         reward_mem=RewardMemory.zeros(A),
-        stats=EpisodeStats.zeros(P),
     )
     return start_trial(ks, st, params, layout)
