@@ -64,7 +64,7 @@ def _config_budget(name):
     from jaxsoccer.algos import config as C
 
     cfg = C.load_config(os.path.join(ROOT, "configs", f"{name}.yaml"))
-    return cfg.train.total_env_steps, cfg.train.seeds
+    return cfg.train.total_env_steps, cfg.train.seeds, cfg.train.chunk_env_steps
 
 
 def _last_training_rate(out, metric):
@@ -130,9 +130,11 @@ def run_one(name, runs_dir, quick, steps=None, seeds=None, ingest=None):
                 "--set",
                 "train.seeds=1",
             ]
-        cfg_steps, cfg_seeds = _config_budget(name)
+        cfg_steps, cfg_seeds, cfg_chunk = _config_budget(name)
         if steps and steps < cfg_steps:
             cmd += ["--set", f"train.total_env_steps={steps}"]
+            if steps < cfg_chunk:  # a chunk may not exceed the budget
+                cmd += ["--set", f"train.chunk_env_steps={steps}"]
         if seeds and seeds < cfg_seeds:
             cmd += ["--set", f"train.seeds={seeds}"]
         t0 = time.time()
@@ -149,7 +151,7 @@ def run_one(name, runs_dir, quick, steps=None, seeds=None, ingest=None):
     value = ev.get(metric)
     ci = ev.get(f"{metric}_ci95")
     base = npc_baseline(bscen, bkind)
-    cfg_steps, cfg_seeds = _config_budget(name)
+    cfg_steps, cfg_seeds, _ = _config_budget(name)
     row = {
         "config": name,
         "what": what,

@@ -35,6 +35,7 @@ from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
+from jax.experimental import checkify
 
 from jaxsoccer import physics as ph
 from jaxsoccer.game import actions as act
@@ -148,6 +149,12 @@ class SoccerEnv:
         """One server cycle without reset."""
         act.validate(self.action_spec, action)
         action, invalid = act.sanitise(self.action_spec, action)
+        if self.cfg.check_actions and self.num_agents:
+            checkify.check(
+                ~jnp.any(invalid),
+                "malformed action (an id the action mode does not offer, or a non-finite parameter) for the agents flagged here: {bad}",
+                bad=invalid,
+            )
         k_npc, k_act, k_phys = jax.random.split(key, 3)
         lay = self.layout
         cmd_a, ok = act.agent_commands(self.action_spec, state, action, params, lay, k_act, dense=self.cfg.differentiable)

@@ -26,6 +26,7 @@ from jaxsoccer.algos import common
 from jaxsoccer.algos import config as C
 from jaxsoccer.algos.loop import Trainer, make_train
 from jaxsoccer.util import checkpoint
+from jaxsoccer.util.memory import MEMORY_SHARE, machine_memory_bytes, tree_bytes
 from jaxsoccer.util.stats import wilson_interval
 
 EVAL_KEY_OFFSET = 1_000_003  # evaluation keys never coincide with training keys
@@ -57,6 +58,21 @@ def policy_template(trainer: Trainer, points: int, seeds: int):
     return zeros_like_shapes(shapes)
 
 
+EVAL_COPIES = 3  # live copies of each env's state and observation during a step (old, new, reset)
+
+
+def _check_eval_memory(trainer: Trainer, num_envs: int, episodes: int) -> None:
+    """Refuse, before compiling, an evaluation whose parallel envs cannot fit in memory."""
+    per_env = tree_bytes(jax.eval_shape(trainer.env.reset, jax.random.PRNGKey(0), trainer.env_params))
+    need, have = EVAL_COPIES * per_env * num_envs, machine_memory_bytes()
+    if have and need > MEMORY_SHARE * have:
+        raise ValueError(
+            f"evaluating {episodes:,} episodes runs {num_envs:,} envs at once and needs an estimated {need / 2**30:.1f} GiB "
+            f"({per_env:,} bytes per env), more than {MEMORY_SHARE:.0%} of this machine's {have / 2**30:.1f} GiB; "
+            "ask for fewer episodes (--episodes / train.eval_episodes)"
+        )
+
+
 def evaluate_policy(trainer: Trainer, policy, episodes: int, seed: int, points: List[Dict] = None, epsilon: Optional[float] = None) -> Dict:
     """Run the evaluation (greedy, or epsilon-greedy: ``epsilon``, default ``train.eval_epsilon``)
     and build the report (one per grid point under ``"sweep"``)."""
@@ -67,6 +83,7 @@ def evaluate_policy(trainer: Trainer, policy, episodes: int, seed: int, points: 
     eps = float(cfg.train.eval_epsilon if epsilon is None else epsilon)
     if not 0.0 <= eps <= 1.0:
         raise ValueError(f"evaluation epsilon must be in [0, 1], got {eps}")
+    _check_eval_memory(trainer, per_seed * n_seeds * n_points, episodes)
     f = trainer.batched("evaluate", num_envs=per_seed, max_steps=cfg.train.eval_max_steps, epsilon=eps)
     out = jax.device_get(f(policy, seed_keys(seed, n_seeds, n_points, EVAL_KEY_OFFSET), trainer.env_params))
     points = points if points is not None else [{}] * n_points

@@ -347,7 +347,32 @@ def _finish(world: World, params: PhysicsParams, opos, ovel, post_hit, marked, b
     return out.replace(catch_ban=jnp.where(en, jnp.maximum(out.catch_ban - 1, 0), out.catch_ban))
 
 
-def step(world: World, commands: Commands, params: PhysicsParams, key=None, *, uniforms=None, collision_iters: int = 10, differentiable: bool = False) -> World:
+def sanitise_commands(commands: Commands):
+    """``(commands, invalid)``: a command the server would refuse (a kind outside NONE..CATCH, a
+    non-finite power or angle) replaced by no command for that player and flagged in ``invalid``
+    (bool, the shape of ``commands.kind``). Valid commands pass through unchanged."""
+    invalid = (commands.kind < NONE) | (commands.kind > CATCH) | ~jnp.isfinite(commands.power) | ~jnp.isfinite(commands.angle)
+    return (
+        commands.replace(
+            kind=jnp.where(invalid, NONE, commands.kind).astype(commands.kind.dtype),
+            power=jnp.where(invalid, 0.0, commands.power).astype(commands.power.dtype),
+            angle=jnp.where(invalid, 0.0, commands.angle).astype(commands.angle.dtype),
+        ),
+        invalid,
+    )
+
+
+def step(
+    world: World,
+    commands: Commands,
+    params: PhysicsParams,
+    key=None,
+    *,
+    uniforms=None,
+    collision_iters: int = 10,
+    differentiable: bool = False,
+    sanitise: bool = True,
+) -> World:
     """Advance ``world`` by one simulator cycle (spec section 3) and return the new world.
 
     ``commands`` holds one body command per player (see :class:`Commands`). ``key=None`` gives a
@@ -361,10 +386,16 @@ def step(world: World, commands: Commands, params: PhysicsParams, key=None, *, u
     ``differentiable`` (static) selects how the collision loops run: ``False`` (default) stops them
     early as the server does (fast; forward-mode autodiff works), ``True`` runs them a fixed
     ``collision_iters`` times, which gives the same result and supports ``jax.grad`` (reverse mode).
+
+    ``sanitise`` (static, default on): a malformed command (see :func:`sanitise_commands`, which
+    also returns the flags) is no command, so no NaN reaches the world; ``False`` skips the check
+    for callers whose commands are valid by construction.
     """
     P = world.num_players
     if commands.kind.shape != (P,):
         raise ValueError(f"commands.kind has shape {commands.kind.shape}; expected ({P},) for a world with {P} players")
+    if sanitise:
+        commands, _ = sanitise_commands(commands)
     dt = world.pos.dtype
     u, use_key = _uniforms(world, key, uniforms)
     up = u[1:]

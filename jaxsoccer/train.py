@@ -45,6 +45,7 @@ from jaxsoccer.algos import config as C
 from jaxsoccer.algos.loop import Trainer, make_train, static_key  # noqa: F401  (re-exported: jaxsoccer.train.make_train)
 from jaxsoccer.evaluate import evaluate_policy, seed_keys, summary_line, unfinished_warning, write_report, zeros_like_shapes
 from jaxsoccer.util import checkpoint
+from jaxsoccer.util.memory import MEMORY_SHARE, machine_memory_bytes, tree_bytes
 
 RUN_FILES = ("config.yaml", "metrics.csv", "checkpoints", "policy.msgpack", "policy.json", "eval.json", "learning_curve.png", "run.json", "tensorboard")
 # keys that may differ between a checkpointed run and its resumption
@@ -100,6 +101,20 @@ def remove_run_files(out: str) -> None:
             os.unlink(os.path.join(out, entry))
 
 
+def remove_interrupted_writes(out: str) -> List[str]:
+    """The temporary files of atomic writes that a killed run left in ``out`` and its
+    ``checkpoints/`` folder (``.tmp-*``, never a finished file): removed when the run resumes.
+    Returns the paths removed."""
+    gone = []
+    for folder in (out, os.path.join(out, "checkpoints")):
+        for entry in sorted(os.listdir(folder)) if os.path.isdir(folder) else []:
+            p = os.path.join(folder, entry)
+            if entry.startswith(".tmp-") and os.path.isfile(p):
+                os.unlink(p)
+                gone.append(p)
+    return gone
+
+
 def prepare_out_dir(out: str, cfg: C.Config, resume: bool, force: bool) -> bool:
     """Check ``out`` against the flags; returns True when a checkpoint should be resumed."""
     if resume and force:
@@ -121,6 +136,8 @@ def prepare_out_dir(out: str, cfg: C.Config, resume: bool, force: bool) -> bool:
             raise RunDirError(
                 f"cannot resume {out}: its config differs in {', '.join(diff)} (only {', '.join(RESUMABLE_CHANGES)} may change); use --force or another --out"
             )
+        for p in remove_interrupted_writes(out):
+            print(f"removed {p}, the temporary file of an interrupted write", file=sys.stderr)
         return True
     if entries and not force:
         what = "a different run" if os.path.isfile(os.path.join(out, "config.yaml")) else "files"
@@ -286,8 +303,22 @@ class _TensorBoard:
 
 
 def _runner_template(trainer: Trainer, keys, hp):
+    """The shapes and dtypes of the batched runner state (no allocation)."""
     init = jax.vmap(jax.vmap(trainer.init, (0, None, None)), (0, 0, None))
-    return zeros_like_shapes(jax.eval_shape(init, keys, hp, trainer.env_params))
+    return jax.eval_shape(init, keys, hp, trainer.env_params)
+
+
+def _check_memory(template, what: str = "the training state") -> None:
+    """Refuse, before anything is allocated or compiled, a run whose state (replay buffers,
+    networks, envs of every seed and grid point: the exact shapes from ``jax.eval_shape``) cannot
+    fit in this machine's memory."""
+    need = tree_bytes(template)
+    have = machine_memory_bytes()
+    if have and need > MEMORY_SHARE * have:
+        raise ValueError(
+            f"{what} needs an estimated {need / 2**30:.1f} GiB, more than {MEMORY_SHARE:.0%} of this machine's {have / 2**30:.1f} GiB; "
+            "lower algo.buffer_size, train.num_envs, train.seeds or the sweep's grid points"
+        )
 
 
 def _previous_wall_time(out: str) -> float:
@@ -336,10 +367,12 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
     def total_s():
         return round(prior_s + time.time() - t_start, 2)
 
+    runner_shapes = _runner_template(trainer, keys, hp)
+    _check_memory(runner_shapes)
     if resume:
         _check_checkpoint_card(ckpt_path, cfg)
-        template = {"chunk": np.int64(0), "runner": _runner_template(trainer, keys, hp)}
-        state = checkpoint.load(ckpt_path, template)
+        template = {"chunk": np.int64(0), "runner": runner_shapes}
+        state = checkpoint.load(ckpt_path, {"chunk": template["chunk"], "runner": zeros_like_shapes(template["runner"])})
         start, runner = int(state["chunk"]), state["runner"]
         if start > trainer.num_chunks:
             raise ValueError(

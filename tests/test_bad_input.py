@@ -174,6 +174,7 @@ def test_conformance_json_report_of_a_failing_case(tmp_path):
         (["algo.buffer_size=8"], "algo.buffer_size"),
         (["algo.epsilon.end=1.5"], "algo.epsilon.end"),
         (["train.num_envs='16'"], "train.num_envs"),
+        (["train.chunk_env_steps=9000"], "train.chunk_env_steps"),
     ],
 )
 def test_config_cross_field_rules(sets, named):
@@ -226,7 +227,12 @@ def test_resume_never_loses_history_nor_takes_a_foreign_or_overrun_checkpoint(tm
     json.dump(dict(info, config_key="0" * 16), open(card, "w"))
     assert train.main(base + ["--resume"]) == 2  # a checkpoint of another config
     json.dump(info, open(card, "w"))
+    stale = os.path.join(out, "checkpoints", ".tmp-abc123-latest.msgpack")  # a write killed midway
+    open(stale, "wb").write(b"half a checkpoint")
+    mine = os.path.join(out, "checkpoints", "my_notes.txt")
+    open(mine, "w").write("keep me")
     assert train.main(base + ["--resume"]) == 0
+    assert not os.path.exists(stale) and open(mine).read() == "keep me"
     chunks = [int(r.split(",")[2]) for r in open(metrics).read().splitlines()[1:]]
     assert chunks == [0, 0, 1, 1, 2, 2]
 
@@ -265,3 +271,56 @@ def test_evaluate_refuses_a_report_without_finished_episodes(tmp_path):
 def test_physics_constructors_name_bad_values(build, named):
     with pytest.raises(ValueError, match=named):
         build()
+
+
+def test_physics_step_turns_malformed_commands_into_none_and_flags_them():
+    w = ph.new_world(3)
+    nan, inf = float("nan"), float("inf")
+    c = ph.Commands.none(3).replace(kind=jnp.array([ph.DASH, 99, ph.KICK], jnp.int32), power=jnp.array([nan, 10.0, 50.0]), angle=jnp.array([0.0, 0.0, inf]))
+    clean, invalid = ph.sanitise_commands(c)
+    np.testing.assert_array_equal(invalid, [True, True, True])
+    assert bool(jnp.all(clean.kind == ph.NONE))
+    w2 = jax.jit(ph.step)(w, c, ph.PhysicsParams(), jax.random.PRNGKey(0))
+    for x in jax.tree.leaves(w2):
+        if jnp.issubdtype(x.dtype, jnp.floating):
+            assert bool(jnp.all(jnp.isfinite(x)))
+    np.testing.assert_array_equal(w2.pos, ph.step(w, ph.Commands.none(3), ph.PhysicsParams(), jax.random.PRNGKey(0)).pos)
+    ok = ph.Commands.make(jnp.array([ph.DASH, ph.TURN, ph.NONE]), power=jnp.array([50.0, 0.0, 0.0]), angle=jnp.array([10.0, 30.0, 0.0]))
+    same, flags = ph.sanitise_commands(ok)
+    assert not bool(jnp.any(flags)) and all(bool(jnp.all(a == b)) for a, b in zip(jax.tree.leaves(same), jax.tree.leaves(ok)))
+
+
+def test_check_actions_raises_through_checkify_instead_of_dropping():
+    from jax.experimental import checkify
+
+    env, params = jaxsoccer.make("1v0", actions="dash", check_actions=True)
+    key = jax.random.PRNGKey(0)
+    _, state = env.reset(key, params)
+    step = checkify.checkify(jax.jit(env.step), errors=checkify.user_checks)
+    err, _ = step(key, state, jnp.array([[50.0, 0.0]]), params)
+    err.throw()  # a valid action passes
+    err, _ = step(key, state, jnp.array([[jnp.nan, 0.0]]), params)
+    with pytest.raises(Exception, match="malformed action"):
+        err.throw()
+
+
+def test_requests_that_cannot_fit_in_memory_are_refused_up_front(tmp_path, capsys):
+    from jaxsoccer import train
+
+    out = str(tmp_path / "big")
+    probe = os.path.join(ROOT, "configs", "smoke_probe.yaml")
+    assert train.main(["--config", probe, "--no-progress", "--out", out, "--set", "algo.buffer_size=2000000000"]) == 2
+    err = capsys.readouterr().err
+    assert "GiB" in err and "algo.buffer_size" in err and "Traceback" not in err
+    assert not os.path.exists(os.path.join(out, "config.yaml"))  # the corrected command may use the same --out
+
+
+def test_evaluation_memory_estimate_names_the_episodes(monkeypatch):
+    from jaxsoccer import evaluate
+    from jaxsoccer.algos import config as C
+
+    trainer = jaxsoccer.train.make_train(C.load_config(os.path.join(ROOT, "configs", "smoke_probe.yaml")))
+    evaluate._check_eval_memory(trainer, 1000, 1000)  # fits this machine
+    monkeypatch.setattr(evaluate, "machine_memory_bytes", lambda: 1000)
+    with pytest.raises(ValueError, match="1,000 episodes.*--episodes"):
+        evaluate._check_eval_memory(trainer, 1000, 1000)

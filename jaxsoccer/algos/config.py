@@ -403,6 +403,10 @@ def _cross_checks(cfg: Config):
     if a.epsilon.end > a.epsilon.start and a.epsilon.schedule in ("linear", "step"):
         raise ConfigError(f"algo.epsilon.end: got {a.epsilon.end!r}, allowed: a value <= algo.epsilon.start ({a.epsilon.start!r})")
     t = cfg.train
+    if t.chunk_env_steps > t.total_env_steps:
+        raise ConfigError(
+            f"train.chunk_env_steps: got {t.chunk_env_steps!r}, allowed: <= train.total_env_steps ({t.total_env_steps}); one chunk would run past the budget"
+        )
     if a.learning_starts >= t.total_env_steps:
         raise ConfigError(
             f"algo.learning_starts: got {a.learning_starts!r}, allowed: < train.total_env_steps ({t.total_env_steps}); the run would end before its first update"

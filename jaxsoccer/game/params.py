@@ -78,6 +78,10 @@ class EnvConfig:
     # cycles per env step: the agents' action is held for this many server cycles (the Atari DQN's
     # frame skip), stopping at the end of a trial; rewards are summed over the cycles. 1 = HFO.
     action_repeat: int = 1
+    # opt-in: a malformed action (see game.actions.sanitise) fails a ``jax.experimental.checkify``
+    # check naming the agents and the action instead of becoming no command; run the step under
+    # ``checkify.checkify(jax.jit(env.step))`` and call ``err.throw()`` (eager calls raise at once)
+    check_actions: bool = False
 
     def __post_init__(self):
         for fld in dataclasses.fields(self):
