@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from benchmarks.npc_baselines import make_game
+from jaxsoccer import behaviours as sk
 from jaxsoccer import physics as ph
 from jaxsoccer.game import referee
 from jaxsoccer.game import scripted as npc
@@ -40,7 +41,7 @@ def test_npc_commands_traces_once_and_vmaps():
     s2 = jax.vmap(lambda k: referee.new_state(k, PARAMS, lay))(jax.random.split(jax.random.PRNGKey(1), B))
     c1, m1 = f(s1, jax.random.split(jax.random.PRNGKey(2), B))
     c2, m2 = f(s2, jax.random.split(jax.random.PRNGKey(3), B))
-    assert c1.kind.shape == (B, 2) and m1.shape == (B, 2, 4)
+    assert c1.kind.shape == (B, 2) and m1.shape == (B, 2, sk.MEMORY_WIDTH)
     assert isinstance(c1, ph.Commands)
     assert np.all(np.isin(np.asarray(c2.kind), [ph.NONE, ph.DASH, ph.TURN, ph.KICK, ph.TACKLE, ph.CATCH]))
     assert np.all(np.isfinite(np.asarray(c2.power))) and np.all(np.isfinite(np.asarray(c2.angle)))

@@ -61,6 +61,12 @@ every public name of them, so ``from jaxsoccer import behaviours as sk; sk.shoot
 
 from __future__ import annotations
 
+from jaxsoccer.behaviours.agent_dribble import (  # noqa: F401
+    INTENT_WIDTH,
+    continue_dribble,
+    dribble_agent,
+    reorient_agent,
+)
 from jaxsoccer.behaviours.context import (  # noqa: F401
     BIG,
     CATCH_AIM_DEG,
@@ -69,6 +75,7 @@ from jaxsoccer.behaviours.context import (  # noqa: F401
     GOAL_X,
     HFO_KICK_BUFFER,
     K_REACH,
+    MEMORY_WIDTH,
     N_PATH,
     NPC_SHOOT_DIST,
     PASS_END_DIRECT,
@@ -118,6 +125,7 @@ from jaxsoccer.behaviours.dribbling import (  # noqa: F401
     DRIBBLE_DIRS,
     DRIBBLE_FRONT,
     T_DRIBBLE,
+    TRAP_MAX_X,
     DribbleSet,
     SelfPassSet,
     dribble,
@@ -125,7 +133,7 @@ from jaxsoccer.behaviours.dribbling import (  # noqa: F401
     dribble_search,
     dribble_to,
     hard_kick_at_goal,
-    hold_ball,
+    keep_in_front,
     opponent_kickable,
     self_pass_search,
 )
@@ -163,6 +171,11 @@ from jaxsoccer.behaviours.high_level import (  # noqa: F401
     noop,
     reorient,
     tackle_choice,
+    tackle_v12,
+)
+from jaxsoccer.behaviours.holding import (  # noqa: F401
+    hold_ball,
+    keep_point_score,
 )
 from jaxsoccer.behaviours.kicking import (  # noqa: F401
     kick_accel_cmd,

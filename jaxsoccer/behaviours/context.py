@@ -36,6 +36,7 @@ TACKLE_PROB_MOVE = 0.8
 PASS_END_DIRECT, PASS_END_LEAD, PASS_END_THROUGH = 1.5, 1.0, 0.8
 SHOOTABLE_DIST = 17.0
 BIG = 1e9
+MEMORY_WIDTH = 8  # columns of a player's memory row (EnvState.npc_memory)
 
 
 def _f(x, dt=None):
@@ -237,7 +238,7 @@ def make_context(world: ph.World, params, layout, memory=None) -> SkillContext:
     ok = ok & world.enabled[None, :] & on_pitch[:, None]
     reach = jnp.where(jnp.any(ok, 0), jnp.argmax(ok, 0), K_REACH).astype(jnp.int32)
     reach_pt = path[jnp.minimum(reach, K_REACH - 1)]
-    mem = jnp.zeros((P, 4), dt) if memory is None else memory
+    mem = jnp.zeros((P, MEMORY_WIDTH), dt) if memory is None else memory
     return SkillContext(
         world=world,
         params=params,

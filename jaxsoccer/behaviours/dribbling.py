@@ -35,6 +35,7 @@ DRIBBLE_DIRS = 16
 DRIBBLE_DASHES = (2, 3, 4)
 DRIBBLE_FRONT = 0.6  # the ball ends this far in front of the player after the dashes (m)
 T_DRIBBLE = 1 + 2 + 5
+TRAP_MAX_X = 51.5  # ShortDribbleGenerator rejects trap points beyond |x| > 51.5
 
 
 @struct.dataclass
@@ -44,6 +45,8 @@ class DribbleSet:
     end: jax.Array  # (C, 2) ball position after the plan
     value: jax.Array  # (C,)
     direction: jax.Array  # (C,) movement direction (rad, own frame)
+    turns: jax.Array  # (C,) turns after the kick
+    dashes: jax.Array  # (C,) dashes after the turns
 
 
 def _dribble_plans(ctx, i, fr, dirs, n_dash, side=None, check_opponents=True):
@@ -96,17 +99,19 @@ def _dribble_plans(ctx, i, fr, dirs, n_dash, side=None, check_opponents=True):
 
 
 def dribble_search(ctx, i, side=None) -> DribbleSet:
-    """Spec 4.3 short dribble: 16 directions x 2-4 dashes; reject plans an opponent reaches first or
-    that leave the pitch (0.5 m margin); value = E of the end state with the agent as holder."""
+    """Spec 4.3 short dribble: 16 directions x 2-4 dashes; reject plans an opponent reaches first,
+    that leave the pitch (0.5 m margin) or whose trap point lies beyond |x| > 51.5; value = E of the
+    end state with the agent as holder."""
     fr = ctx.frame(i)
     dt = fr.pos.dtype
     dirs = jnp.asarray(np.deg2rad(np.arange(DRIBBLE_DIRS) * 360.0 / DRIBBLE_DIRS - 180.0), dt)
     dd = jnp.repeat(dirs, len(DRIBBLE_DASHES))
     nd = jnp.tile(jnp.asarray(DRIBBLE_DASHES, dt), DRIBBLE_DIRS)
-    valid, a, end, mdir, _ = _dribble_plans(ctx, i, fr, dd, nd, side)
+    valid, a, end, mdir, T = _dribble_plans(ctx, i, fr, dd, nd, side)
+    valid = valid & (jnp.abs(end[:, 0]) <= TRAP_MAX_X)
     _, _, oi, ov = team_sets(ctx, i, side)
     value, _ = field_eval(end, fr.pos[oi], ov, ctx.goalie[oi] & ov, jnp.ones(end.shape[:1], bool))
-    return DribbleSet(valid=valid, accel=a, end=end, value=jnp.where(valid, value, -jnp.inf), direction=mdir)
+    return DribbleSet(valid=valid, accel=a, end=end, value=jnp.where(valid, value, -jnp.inf), direction=mdir, turns=T - 1.0 - nd, dashes=nd)
 
 
 _SP_DIRS = np.deg2rad(np.arange(-80.0, 81.0, 20.0))
@@ -163,9 +168,9 @@ def self_pass_search(ctx, i, side=None) -> SelfPassSet:
     return SelfPassSet(valid=valid, accel=a, point=pt, value=jnp.where(valid, value, -jnp.inf))
 
 
-def hold_ball(ctx, i, ok=False):
+def keep_in_front(ctx, i, ok=False):
     """Keep the ball: kick it to a spot 0.6 m in front of the player's next position (where
-    reachable), else stop it. Used when a planner finds nothing (agent2d holds the ball)."""
+    reachable), else stop it (DRIBBLE_TO at its target, and when no dribble kick is feasible)."""
     fr, p, v, body = own_state(ctx, i)
     b, vb = fr.ball_pos, fr.ball_vel
     spot = p + v + polar(jnp.asarray(0.6, p.dtype), body)
@@ -188,7 +193,7 @@ def dribble_to(ctx, i, target_own, thr=1.0, power=100.0, dashes=2):
     k = jnp.argmax(valid)
     kick = kick_accel_cmd(ctx, i, a[k], True, fr)
     arrived = safe_norm(target_own - fr.ball_pos) <= thr
-    kick_branch = first_of([(arrived, hold_ball(ctx, i, False)), (valid[k], kick)], hold_ball(ctx, i, False))
+    kick_branch = first_of([(arrived, keep_in_front(ctx, i, False)), (valid[k], kick)], keep_in_front(ctx, i, False))
     return select(ctx.kickable[i], kick_branch, intercept(ctx, i))
 
 

@@ -7,12 +7,25 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxsoccer import physics as ph
-from jaxsoccer.behaviours.context import CATCH_AIM_DEG, GOAL_HW, GOAL_X, TACKLE_PROB_MOVE, cmd_catch, cmd_none, cmd_tackle, first_of, own_state, select, with_ok
+from jaxsoccer.behaviours.context import (
+    CATCH_AIM_DEG,
+    GOAL_HW,
+    GOAL_X,
+    TACKLE_PROB_MOVE,
+    cmd_catch,
+    cmd_none,
+    cmd_tackle,
+    first_of,
+    own_state,
+    select,
+    team_sets,
+    with_ok,
+)
 from jaxsoccer.behaviours.dribbling import dribble_to, opponent_kickable
 from jaxsoccer.behaviours.formation import home_and_power
 from jaxsoccer.behaviours.kicking import smart_kick
 from jaxsoccer.behaviours.movement import go_to, intercept, team_reach, turn_cmd
-from jaxsoccer.sim.vecmath import deg2rad, polar, rad2deg, rotate, safe_atan2, vec_angle, wrap_angle
+from jaxsoccer.sim.vecmath import deg2rad, polar, rad2deg, rotate, safe_atan2, safe_norm, safe_unit, vec_angle, wrap_angle
 
 # ------------------------------------------------------------------------------------ behaviours
 
@@ -84,6 +97,50 @@ def tackle_choice(ctx, i):
     return prob, rad2deg(args[k])
 
 
+TACKLE_DIRS = np.arange(-180.0, 180.0, 10.0)  # executeV12's absolute directions (degrees)
+
+
+def tackle_v12(ctx, i):
+    """(success probability, tackle direction relative to the body in degrees, found) of agent2d's
+    ``Bhv_BasicTackle::executeV12`` (spec 4.3): over the absolute directions -180, -170, ..., 170
+    the ball velocity after the tackle (its effective power falls from max_tackle_power ahead to
+    max_back_tackle_power behind, times the tackle rate of the ball's angle from the body; plus 0.5
+    m/cycle towards the own goal when an opponent can kick; capped at ball_speed_max); directions
+    sending the ball backwards, or next to an opponent's next position (opponents within 6 m of
+    the ball), are skipped; within 20 m of the opponents' goal a direction whose ray crosses the
+    goal line within |y| < goal half width - 3 scores 10 more; the fastest wins. ``found`` False
+    when every direction is skipped (no tackle)."""
+    fr, p, v, body = own_state(ctx, i)
+    pp = ctx.pp
+    dt = p.dtype
+    prob = 1.0 - jnp.minimum(ph.tackle_fail_prob(ctx.world, pp)[i], 1.0)
+    b, vb = fr.ball_pos, fr.ball_vel
+    a = jnp.asarray(np.deg2rad(TACKLE_DIRS), dt)
+    rel = jnp.abs(wrap_angle(a - body))
+    ball_rel = jnp.abs(wrap_angle(vec_angle(b - p) - body))
+    rate = pp.tackle_power_rate * (1.0 - 0.5 * ball_rel / jnp.pi)
+    eff = (pp.max_back_tackle_power + (pp.max_tackle_power - pp.max_back_tackle_power) * (1.0 - rel / jnp.pi)) * rate
+    own_goal = jnp.asarray([-GOAL_X, 0.0], dt)
+    push = jnp.where(opponent_kickable(ctx, i), 0.5, 0.0) * safe_unit(own_goal - b)
+    vel = vb + polar(eff, a) + push  # (D, 2)
+    speed = safe_norm(vel)
+    smax = jnp.asarray(pp.ball_speed_max, dt)
+    vel = jnp.where((speed > smax)[:, None], vel * (smax / jnp.maximum(speed, 1e-9))[:, None], vel)
+    speed = jnp.minimum(speed, smax)
+    forward = jnp.abs(vec_angle(vel)) <= jnp.pi / 2
+    _, _, oi, ov = team_sets(ctx, i)
+    near = ov & (safe_norm(fr.pos[oi] - b) <= 6.0) & (ctx.world.tackle_cycles[oi] == 0)
+    opp_next = fr.pos[oi] + fr.vel[oi]
+    ball_next = b + vel
+    taken = jnp.any(near[None, :] & (safe_norm(ball_next[:, None, :] - opp_next[None, :, :]) < 1.085 + 0.1), -1)
+    chance = safe_norm(b - jnp.asarray([GOAL_X, 0.0], dt)) < 20.0
+    y_line = b[1] + vel[:, 1] * (GOAL_X - b[0]) / jnp.where(vel[:, 0] > 1e-9, vel[:, 0], 1.0)
+    on_target = chance & (vel[:, 0] > 1e-9) & (jnp.abs(y_line) < GOAL_HW - 3.0)
+    score = jnp.where(forward & ~taken, speed + jnp.where(on_target, 10.0, 0.0), -1.0)
+    k = jnp.argmax(score)
+    return prob, rad2deg(wrap_angle(a[k] - body)), score[k] >= 0.0
+
+
 def ball_to_own_goal(fr, decay):
     """The free ball crosses the own goal line (x = -52.5) between the posts (+1 m)."""
     b, vb = fr.ball_pos, fr.ball_vel
@@ -95,9 +152,11 @@ def ball_to_own_goal(fr, decay):
 
 
 def move(ctx, i, home_world=None, power=None, tackle_prob=TACKLE_PROB_MOVE):
-    """MOVE (spec 4.3/4.4): (1) TACKLE if its success probability >= 0.8 and needed (an opponent
-    can kick the ball, the ball is heading into the own goal, or an opponent reaches the ball >= 3
-    cycles before us and our teammates); (2) intercept if no teammate can kick the ball and
+    """MOVE (spec 4.3/4.4; agent2d's Bhv_BasicMove, the same with or without the ball): (1) TACKLE
+    (direction: :func:`tackle_v12`) if its success probability >= 0.8 and needed (an opponent can
+    kick the ball, the ball is heading into the own goal, an opponent reaches the ball >= 3 cycles
+    before us and our teammates, or self_min >= 5 with the ball within 10 m of the opponents' goal
+    and the body facing it within 45 degrees); (2) intercept if no teammate can kick the ball and
     (self_min <= 3 or (self_min <= mate_min and self_min < opp_min + 3)); (3) else go_to(home,
     max(1, 0.1 ball distance), power) and face the ball when there.
 
@@ -106,9 +165,11 @@ def move(ctx, i, home_world=None, power=None, tackle_prob=TACKLE_PROB_MOVE):
     fr, p, v, body = own_state(ctx, i)
     pp = ctx.pp
     self_min, mate_min, opp_min = team_reach(ctx, i)
-    prob, tdir = tackle_choice(ctx, i)
-    needed = opponent_kickable(ctx, i) | ball_to_own_goal(fr, pp.ball_decay) | (opp_min + 3 <= jnp.minimum(self_min, mate_min))
-    do_tackle = (prob >= tackle_prob) & needed & ~ctx.kickable[i]
+    prob, tdir, found = tackle_v12(ctx, i)
+    goal = jnp.asarray([GOAL_X, 0.0], p.dtype)
+    near_goal = (self_min >= 5) & (safe_norm(fr.ball_pos - goal) < 10.0) & (jnp.abs(wrap_angle(vec_angle(goal - p) - body)) < deg2rad(45.0))
+    needed = opponent_kickable(ctx, i) | ball_to_own_goal(fr, pp.ball_decay) | (opp_min + 3 <= jnp.minimum(self_min, mate_min)) | near_goal
+    do_tackle = (prob >= tackle_prob) & needed & found
     same = (ctx.side == ctx.side[i]) & (jnp.arange(ctx.num_players) != i) & ctx.world.enabled
     mate_kick = jnp.any(same & ctx.kickable)
     do_icpt = ~mate_kick & ((self_min <= 3) | ((self_min <= mate_min) & (self_min < opp_min + 3)))

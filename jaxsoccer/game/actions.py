@@ -344,7 +344,8 @@ DENSE_BEHAVIOURS = (NOOP, REORIENT, GO_TO_BALL, CATCH, MOVE_TO)
 
 def agent_commands(spec: ActionSpec, state, action, params, layout, key, *, dense: bool = False):
     """Commands for the controlled players: (physics.Commands over all P slots with NONE for the
-    others, ok (A,) = the success value of each agent's behaviour, HFO's last-action flag).
+    others, ok (A,) = the success value of each agent's behaviour, HFO's last-action flag,
+    intents (A, 4) = each agent's queued intention after this cycle, for its memory row).
 
     ``dense=True`` computes every behaviour of the table for every game (differentiable mode);
     otherwise the planners run only for the games whose agent chose them (``sparse_cond``)."""
@@ -353,8 +354,9 @@ def agent_commands(spec: ActionSpec, state, action, params, layout, key, *, dens
     A = spec.num_agents
     slots = jnp.asarray(layout.agent_slots, jnp.int32)
     P = layout.num_players
+    no_intents = jnp.zeros((A, skills.INTENT_WIDTH), world.pos.dtype)
     if A == 0:
-        return ph.Commands.none(P, world.pos.dtype), jnp.zeros((0,), bool)
+        return ph.Commands.none(P, world.pos.dtype), jnp.zeros((0,), bool), no_intents
     sides = jnp.asarray(layout.side)[slots]
 
     if spec.mode == "low_level":
@@ -362,13 +364,13 @@ def agent_commands(spec: ActionSpec, state, action, params, layout, key, *, dens
         kind, power, angle, ok = jax.vmap(lambda i, a, q: low_level_command(world, params, i, a, q))(
             slots, jnp.asarray(t, jnp.int32), jnp.asarray(p, world.pos.dtype)
         )
-        return _scatter(world, P, slots, kind, power, angle), ok
+        return _scatter(world, P, slots, kind, power, angle), ok, no_intents
     if spec.mode == "dash":
         a = jnp.clip(jnp.asarray(action, world.pos.dtype), -1.0, 1.0)
         q = jnp.zeros((A, 6), world.pos.dtype).at[:, 0].set(100.0 * a[:, 0]).at[:, 1].set(180.0 * a[:, 1])
         kind, power, angle, ok = jax.vmap(lambda i, q: low_level_command(world, params, i, jnp.int32(0), q))(slots, q)
-        return _scatter(world, P, slots, kind, power, angle), ok
-    ctx = skills.SkillContext.create(world, params, layout)
+        return _scatter(world, P, slots, kind, power, angle), ok, no_intents
+    ctx = skills.SkillContext.create(world, params, layout, state.npc_memory)
     if spec.mode == "any":
         return _any_commands(spec, world, params, layout, ctx, slots, action, dense)
     if spec.mode == "high_level":
@@ -400,28 +402,32 @@ def agent_commands(spec: ActionSpec, state, action, params, layout, key, *, dens
         mates = _rank_slots(world, layout, slot, True)  # compaction must see the game batch axis
         opps = _rank_slots(world, layout, slot, False)
         outs.append(_dispatch(skills, ctx, slot, used, aid[k], (mates[arg[k]], opps[arg[k]], xy[k], speed[k]), dense))
-    kind, power, angle, ok = (jnp.stack(z) for z in zip(*outs))
-    return _scatter(world, P, slots, kind, power, angle), ok
+    kind, power, angle, ok, intents = (jnp.stack(z) for z in zip(*outs))
+    return _scatter(world, P, slots, kind, power, angle), ok, intents
 
 
 def _dispatch(skills, ctx, slot, used, aid, args, dense):
-    """The command of behaviour ``aid`` (one of ``used``) for player ``slot`` (static)."""
+    """(kind, power, angle, ok, intent) of behaviour ``aid`` (one of ``used``) for player ``slot``
+    (static); ``intent`` is the agent's new queued intention row (zeros unless DRIBBLE or REORIENT
+    continued or queued one)."""
 
     dt = ctx.world.pos.dtype
-    none = lambda x: skills.BodyCmd.make(ph.NONE, 0.0, 0.0, False, dtype=dt)
-    kinds, pows, angs, oks = [], [], [], []
+    no_intent = jnp.zeros((skills.INTENT_WIDTH,), dt)
+    none = lambda x: (skills.BodyCmd.make(ph.NONE, 0.0, 0.0, False, dtype=dt), no_intent)
+    kinds, pows, angs, oks, intents = [], [], [], [], []
     for b in used:
         fn = lambda x, b=b: _behaviour(skills, b, x[0], slot, *x[1])
         if b in DENSE_BEHAVIOURS:
-            c = fn((ctx, args))
+            c, m = fn((ctx, args))
         else:
-            c = sparse_cond(aid == b, fn, none, (ctx, args), dense=dense)
+            c, m = sparse_cond(aid == b, fn, none, (ctx, args), dense=dense)
         kinds.append(c.kind.astype(jnp.int32))
         pows.append(c.power.astype(dt))
         angs.append(c.angle.astype(dt))
         oks.append(c.ok)
+        intents.append(m.astype(dt))
     sel = jnp.argmax(jnp.asarray(used) == aid)
-    return jnp.stack(kinds)[sel], jnp.stack(pows)[sel], jnp.stack(angs)[sel], jnp.stack(oks)[sel]
+    return jnp.stack(kinds)[sel], jnp.stack(pows)[sel], jnp.stack(angs)[sel], jnp.stack(oks)[sel], jnp.stack(intents)[sel]
 
 
 def _any_commands(spec, world, params, layout, ctx, slots, action, dense=False):
@@ -443,11 +449,13 @@ def _any_commands(spec, world, params, layout, ctx, slots, action, dense=False):
         lk, lp, la, lok = low_level_command(world, params, i, low_t, lq)
         target = denormalise_target(jnp.clip(q[:2], -1.0, 1.0), layout.side[i])
         by_unum = lambda same: jnp.argmax((unum == jnp.round(q[0]).astype(jnp.int32)) & ((side == layout.side[i]) == same) & (jnp.arange(P) != i))
-        hk, hp, ha, hok = _dispatch(skills, ctx, i, behaviours, a, (by_unum(True), by_unum(False), target, jnp.clip(q[2], 0.0, 3.0)), dense)
+        hk, hp, ha, hok, hint = _dispatch(skills, ctx, i, behaviours, a, (by_unum(True), by_unum(False), target, jnp.clip(q[2], 0.0, 3.0)), dense)
         is_low = a <= KICK
-        outs.append((jnp.where(is_low, lk, hk), jnp.where(is_low, lp, hp), jnp.where(is_low, la, ha), jnp.where(is_low, lok, hok)))
-    kind, power, angle, ok = (jnp.stack(z) for z in zip(*outs))
-    return _scatter(world, P, slots, kind, power, angle), ok
+        outs.append(
+            (jnp.where(is_low, lk, hk), jnp.where(is_low, lp, hp), jnp.where(is_low, la, ha), jnp.where(is_low, lok, hok), jnp.where(is_low, 0.0, hint))
+        )
+    kind, power, angle, ok, intents = (jnp.stack(z) for z in zip(*outs))
+    return _scatter(world, P, slots, kind, power, angle), ok, intents
 
 
 def _scatter(world, P, slots, kind, power, angle):
@@ -457,15 +465,19 @@ def _scatter(world, P, slots, kind, power, angle):
     return ph.Commands.make(full_kind, full_pow, full_ang, dtype=world.pos.dtype)
 
 
+# the behaviours that read and write the agent's queued intention (agent memory columns 4-7)
+_WITH_INTENT = (DRIBBLE, REORIENT)
+INTENT_COLUMNS = slice(4, 8)
+
 # HFO action id -> (the behaviour in jaxsoccer.behaviours, which of mate / opp / target / speed it takes)
 _BEHAVIOURS = {
     MOVE: ("move", ()),
     SHOOT: ("shoot", ()),
     PASS: ("pass_to", ("mate",)),
-    DRIBBLE: ("dribble", ()),
+    DRIBBLE: ("dribble_agent", ()),
     GO_TO_BALL: ("go_to_ball", ()),
     INTERCEPT: ("intercept_behaviour", ()),
-    REORIENT: ("reorient", ()),
+    REORIENT: ("reorient_agent", ()),
     NOOP: ("noop", ()),
     CATCH: ("catch", ()),
     REDUCE_ANGLE_TO_GOAL: ("reduce_angle_to_goal", ()),
@@ -481,12 +493,15 @@ _BEHAVIOURS = {
 
 
 def _behaviour(skills, b, ctx, i, mate, opp, target, speed):
-    """The behaviour with HFO action id ``b`` for player ``i`` as a skills.BodyCmd."""
+    """(skills.BodyCmd, new intent row) of the behaviour with HFO action id ``b`` for player ``i``."""
     if b not in _BEHAVIOURS:
         raise ValueError(f"action {ACTION_STRINGS[b]} is not available as a behaviour")
     name, extra = _BEHAVIOURS[b]
+    intent = ctx.memory[i, INTENT_COLUMNS]
+    if b in _WITH_INTENT:
+        return getattr(skills, name)(ctx, i, intent)
     given = {"mate": mate, "opp": opp, "target": target, "speed": speed}
-    return getattr(skills, name)(ctx, i, *(given[a] for a in extra))
+    return getattr(skills, name)(ctx, i, *(given[a] for a in extra)), jnp.zeros_like(intent)
 
 
 def action_mask(spec: ActionSpec, world, layout, physics=None):

@@ -13,6 +13,7 @@ import jax
 import jax.numpy as jnp
 
 from jaxsoccer import physics as ph
+from jaxsoccer.behaviours.context import MEMORY_WIDTH
 from jaxsoccer.game.params import EnvParams, Layout
 from jaxsoccer.game.state import CAPTURED_BY_DEFENSE, GOAL, IN_GAME, OUT_OF_BOUNDS, OUT_OF_TIME, EnvState, EpisodeStats, RewardMemory
 from jaxsoccer.sim import field
@@ -220,7 +221,7 @@ def new_state(key, params: EnvParams, layout: Layout, dtype=None) -> EnvState:
         **_trial_start_fields(w, layout),
         trials=jnp.asarray(0, jnp.int32),
         last_action_ok=jnp.zeros((A,), bool),
-        npc_memory=jnp.zeros((P, 4), w.pos.dtype),
+        npc_memory=jnp.zeros((P, MEMORY_WIDTH), w.pos.dtype),
         reward_mem=RewardMemory.zeros(A),
     )
     return start_trial(ks, st, params, layout)

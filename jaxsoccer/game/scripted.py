@@ -5,7 +5,7 @@ Entry point::
     commands, memory = npc_commands(state, params, layout, offense_style, defense_style, key)
 
 ``commands`` is a :class:`physics.Commands` for all P slots (controlled agents get NONE),
-``memory`` the new ``EnvState.npc_memory`` (P, 4): columns 0-2 a pending second kick of a two-kick
+``memory`` the new ``EnvState.npc_memory`` (P, 8): columns 0-2 a pending second kick of a two-kick
 plan (first ball speed, target x, y in world metres; speed 0 = none), executed next cycle without
 re-planning (spec 7.1 step 3, "continue the intention"); column 3 agent2d's stamina recovery-mode
 flag. ``key`` is split once: one ``jax.random.uniform`` draw per cycle for the whole
@@ -303,7 +303,7 @@ def npc_commands(state, params, layout, offense_style="agent2d", defense_style="
     """Body commands of every scripted player for one cycle (see the module docstring).
 
     Returns (physics.Commands over all P slots, NONE for the controlled agents; new npc_memory
-    (P, 4)). ``key``: a jax.random key (the random styles draw from it); None = all draws 0.5.
+    (P, 8); the agents' rows get their intentions in the env). ``key``: a jax.random key (the random styles draw from it); None = all draws 0.5.
     ``dense=True`` computes the on-ball planners in every game instead of only where a scripted
     player has the ball (same result; for reverse-mode autodiff through the step).
     """
@@ -400,7 +400,7 @@ def npc_commands(state, params, layout, offense_style="agent2d", defense_style="
     cmds = ph.Commands.make(kind, power, angle, dtype=dt)
     # memory: recovery-mode flag per player (column 3)
     rec = jax.vmap(lambda i: sk.recovery_mode(ctx, i))(jnp.arange(P))
-    mem = jnp.zeros((P, 4), dt).at[:, 3].set(rec.astype(dt))
+    mem = jnp.zeros((P, sk.MEMORY_WIDTH), dt).at[:, 3].set(rec.astype(dt))
     if onb_styles:
         mem = mem.at[i_star, 0:3].set(new_intent.astype(dt))
     return cmds, mem

@@ -77,7 +77,7 @@ class EnvState:
     trials: jax.Array  # () int32 trials started so far
     last_action_ok: jax.Array  # (A,) bool: success of each agent's previous behaviour (feature)
     first_obs: jax.Array  # () bool: the current observation is the first of its trial
-    npc_memory: jax.Array  # (P, 4) float32 per-player scratch of the scripted players
+    npc_memory: jax.Array  # (P, 8) float32 per-player scratch: the scripted players' (0-3), the agents' queued intentions (4-7)
     reward_mem: RewardMemory
     stats: EpisodeStats
 

@@ -1,0 +1,121 @@
+"""The agent's high-level actions as the real HFO executes them (issue 16, hfo.md 4.3): DRIBBLE
+never shoots and holds the ball when no dribble improves the field evaluation, a dribble's queued
+dashes continue on the next DRIBBLE, and MOVE tackles the ball towards the goal near it."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import jaxsoccer
+from jaxsoccer import behaviours as sk
+from jaxsoccer import physics as ph
+from jaxsoccer.game import actions as act
+from jaxsoccer.game.state import IN_GAME
+
+
+@pytest.fixture(scope="module")
+def one_v_zero():
+    env, params = jaxsoccer.make("1v0", actions="any", action_mask=False, deterministic=True)
+    step = jax.jit(env.step_env)
+    return env, params, step
+
+
+def _state_with(env, params, player, body_deg, ball, ball_vel=(0.0, 0.0)):
+    _, state = env.reset(jax.random.PRNGKey(0), params)
+    w = ph.place(state.world, jnp.asarray([player], jnp.float32), ball_pos=jnp.asarray(ball, jnp.float32), ball_vel=jnp.asarray(ball_vel, jnp.float32))
+    w = w.replace(body=jnp.asarray([np.deg2rad(body_deg)], jnp.float32), vel=jnp.zeros_like(w.vel))
+    return state.replace(world=w, ball_prev=w.ball_pos)
+
+
+def _act(aid):
+    return jnp.asarray([aid], jnp.int32), jnp.zeros((1, 3), jnp.float32)
+
+
+def test_dribble_holds_the_ball_in_front_of_an_empty_goal(one_v_zero):
+    env, params, step = one_v_zero
+    state = _state_with(env, params, (50.8, 0.0), 0.0, (51.5, 0.0))
+    key = jax.random.PRNGKey(1)
+    for t in range(60):
+        key, k = jax.random.split(key)
+        _, state, _, term, trunc, info = step(k, state, _act(act.DRIBBLE), params)
+        assert int(info["status"]) == IN_GAME, f"cycle {t}: the trial ended ({int(info['status'])}); HFO's DRIBBLE holds the ball"
+        gap = float(jnp.linalg.norm(state.world.ball_pos - state.world.pos[0]))
+        assert gap < 1.3, f"cycle {t}: the ball got {gap:.2f} m away from the holder"
+        assert float(jnp.linalg.norm(state.world.ball_vel)) < 1.5, f"cycle {t}: a kick at shot speed"
+    assert 49.0 < float(state.world.ball_pos[0]) < 52.5
+
+
+def test_dribble_never_shoots_and_queues_its_dashes(one_v_zero):
+    env, params, step = one_v_zero
+    # open field ahead: the best short dribble beats holding; the ball moves a short way
+    state = _state_with(env, params, (20.0, 5.0), 0.0, (20.7, 5.0))
+    _, s1, _, _, _, info = step(jax.random.PRNGKey(2), state, _act(act.DRIBBLE), params)
+    assert bool(info["last_action_ok"][0])
+    assert 0.05 < float(jnp.linalg.norm(s1.world.ball_vel)) < 1.5, "a dribble kick, not a shot"
+    intent = np.asarray(s1.npc_memory[0, act.INTENT_COLUMNS])
+    assert intent[0] + intent[1] >= 1, f"no queued turns / dashes after the dribble kick: {intent}"
+    # the next DRIBBLE without the ball continues the queue (a dash or a turn, not nothing)
+    kickable = sk.SkillContext.create(s1.world, params, env.layout, s1.npc_memory).kickable[0]
+    if not bool(kickable):
+        cmd, _, new = act.agent_commands(env.action_spec, s1, _act(act.DRIBBLE), params, env.layout, jax.random.PRNGKey(3))
+        assert int(cmd.kind[0]) in (ph.DASH, ph.TURN)
+        assert float(new[0, 0] + new[0, 1]) == float(intent[0] + intent[1]) - 1
+    # any other action drops the queue, as HFO's intention expires when not continued
+    _, s2, _, _, _, _ = step(jax.random.PRNGKey(4), s1, _act(act.MOVE), params)
+    assert float(jnp.sum(jnp.abs(s2.npc_memory[0, act.INTENT_COLUMNS]))) == 0.0
+
+
+def test_dribble_never_kicks_at_shot_speed_over_many_trials():
+    env, params = jaxsoccer.make("1v0", actions="any", action_mask=False)
+    B, T = 32, 150
+
+    def one(carry, key):
+        obs, state = carry
+        kick = obs[:, 5] > 0
+        a = (jnp.where(kick, act.DRIBBLE, act.MOVE).astype(jnp.int32), jnp.zeros((1, 3)))
+        obs, state, _, _, _, _ = env.step(key, state, a, params)
+        return (obs, state), (kick[0], jnp.linalg.norm(state.world.ball_vel))
+
+    @jax.jit
+    def run(key):
+        carry = jax.vmap(lambda k: env.reset(k, params))(jax.random.split(key, B))
+        return jax.lax.scan(lambda c, k: jax.vmap(one)(c, jax.random.split(k, B)), carry, jax.random.split(key, T))[1]
+
+    kick, speed = run(jax.random.PRNGKey(5))
+    after_dribble = np.asarray(speed)[np.asarray(kick)]
+    assert after_dribble.size > 1000
+    assert after_dribble.max() < 1.5, f"a DRIBBLE produced a ball speed of {after_dribble.max():.2f} m/cycle (HFO: none of 325,847 did)"
+
+
+def test_move_tackles_a_ball_rolling_towards_the_goal(one_v_zero):
+    env, params, step = one_v_zero
+    # the ball 1.2 m ahead, rolling on towards the goal: out of reach for 5+ cycles, within 10 m
+    # of the goal, the player facing it -> agent2d's fourth tackle trigger
+    state = _state_with(env, params, (44.0, 0.0), 0.0, (45.2, 0.0), ball_vel=(1.6, 0.0))
+    ctx = sk.SkillContext.create(state.world, params, env.layout, state.npc_memory)
+    self_min, _, _ = sk.team_reach(ctx, 0)
+    prob, tdir, found = sk.tackle_v12(ctx, 0)
+    assert int(self_min) >= 5 and float(prob) >= 0.8 and bool(found), (int(self_min), float(prob))
+    cmd = sk.move(ctx, 0)
+    assert int(cmd.kind) == ph.TACKLE
+    _, after, _, _, _, _ = step(jax.random.PRNGKey(6), state, _act(act.MOVE), params)
+    b, v = np.asarray(after.world.ball_pos), np.asarray(after.world.ball_vel)
+    y = b[1] + v[1] * (52.5 - b[0]) / v[0]
+    assert v[0] > 0 and abs(y) < 7.01 - 3.0, f"the tackle should send the ball at the goal: ball {b}, velocity {v}"
+    # facing away from the goal: no tackle
+    away = state.replace(world=state.world.replace(body=jnp.asarray([np.pi], jnp.float32)))
+    ctx2 = sk.SkillContext.create(away.world, params, env.layout, away.npc_memory)
+    assert int(sk.move(ctx2, 0).kind) != ph.TACKLE
+
+
+def test_tackle_v12_skips_backward_directions_and_prefers_the_goal(one_v_zero):
+    env, params, _ = one_v_zero
+    state = _state_with(env, params, (40.0, 6.0), -30.0, (40.8, 5.6))
+    ctx = sk.SkillContext.create(state.world, params, env.layout, state.npc_memory)
+    _, tdir, found = sk.tackle_v12(ctx, 0)
+    absolute = np.deg2rad(float(tdir) - 30.0)
+    assert bool(found) and np.cos(absolute) > 0.0, "the tackle must send the ball forwards"
+    # the ray of the chosen direction crosses the goal line inside |y| < 7.01 - 3
+    y = 5.6 + np.tan(absolute) * (52.5 - 40.8)
+    assert abs(y) < 4.01, f"the tackle aims at y = {y:.1f} on the goal line"
