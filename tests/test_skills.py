@@ -292,7 +292,7 @@ def test_success_flags():
             "reorient": sk.reorient(c, 0),
             "go_to_ball": sk.go_to_ball(c, 0),
             "shoot": sk.shoot(c, 0),
-            "dribble": sk.dribble(c, 0),
+            "dribble": sk.dribble_agent(c, 0, jnp.zeros((sk.INTENT_WIDTH,)))[0],
             "catch_field": sk.catch(c, 3),
             "catch_goalie": sk.catch(c, 2),
             "mark_bad": sk.mark_player(c, 2, 3),
@@ -308,9 +308,9 @@ def test_success_flags():
     assert f["go_to_ball"][1] and g["go_to_ball"][1]  # 0.6 m away: more than go_to's 0.25 m
     at = world(lay, pos, [20.2, 0.0], body=[0.0, 0.0, 3.14, 3.14])
     assert not bool(jax.jit(lambda w: sk.go_to_ball(ctx_of(lay, w), 0).ok)(at))  # nothing to do
-    # 32 m out, no safe course: the fallback wants 3.0 m/cycle, more than one or two kicks give
-    # from a ball at rest 0.6 m ahead -> a preparatory kick, reported as failure (spec 4.5)
-    assert f["shoot"] == (ph.KICK, False) and g["shoot"] == (ph.NONE, False)
+    # 32 m out, no safe course: the fallback wants 3.0 m/cycle, which three kicks through the kick
+    # table reach from a ball at rest 0.6 m ahead (spec 4.1) -> the first kick, a success
+    assert f["shoot"] == (ph.KICK, True) and g["shoot"] == (ph.NONE, False)
     lay1 = layout(1, 0)
     near = world(lay1, [[40.0, 0.0]], [40.6, 0.0], body=[0.0])
     c = jax.jit(lambda w: sk.shoot(ctx_of(lay1, w), 0))(near)
@@ -341,3 +341,23 @@ def test_behaviours_vmap_over_players():
     assert out.kind.shape == (4,)
     out2 = jax.jit(lambda w: jax.vmap(lambda i: sk.reduce_angle_to_goal(ctx_of(lay, w), i))(jnp.arange(2, 4)))(w)
     assert out2.kind.shape == (2,)
+
+
+def test_smart_kick_three_kicks_pull_the_ball_back_first():
+    """Spec 4.1: from a ball at rest in front of the body, a 3.0 m/cycle shot needs three kicks
+    through the kick table, the first pulling the ball back (away from the target)."""
+    lay = layout(1, 1)
+    w = world(lay, [[20.0, 0.0], [52.5, 0.0]], [20.6, 0.0], body=[0.0, 0.0])
+    target = jnp.array([50.0, 0.0])
+    plan = lambda w: sk.smart_kick_info(ctx_of(lay, w), 0, target, 3.0, 0.99 * 3.0, 3)
+    kick1, multi = jax.jit(plan)(w)
+    assert bool(kick1.ok) and bool(multi)
+    one_kick, _ = jax.jit(lambda w: sk.smart_kick_info(ctx_of(lay, w), 0, target, 3.0, 0.99 * 3.0, 1))(w)
+    assert not bool(one_kick.ok)  # one kick cannot reach 3.0 from rest
+    f = stepper(lay, lambda c: sk.smart_kick(c, 0, target, 3.0, 0.99 * 3.0, 3))
+    w1, _ = f(w)
+    assert float(w1.ball_pos[0]) < float(w.ball_pos[0]) - 0.3, "the first kick should pull the ball back, away from the target"
+    w2, _ = f(w1)
+    w3, cmd3 = f(w2)
+    speed = float(jnp.linalg.norm(w3.ball_vel)) / PP.ball_decay
+    assert bool(cmd3.ok) and speed >= 0.99 * 3.0 - 1e-3, speed

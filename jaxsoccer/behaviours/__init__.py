@@ -128,8 +128,6 @@ from jaxsoccer.behaviours.dribbling import (  # noqa: F401
     TRAP_MAX_X,
     DribbleSet,
     SelfPassSet,
-    dribble,
-    dribble_info,
     dribble_search,
     dribble_to,
     hard_kick_at_goal,

@@ -12,7 +12,6 @@ from jaxsoccer.behaviours.context import (
     GOAL_X,
     HFO_KICK_BUFFER,
     N_PATH,
-    NPC_SHOOT_DIST,
     cmd_none,
     dash_dist,
     first_of,
@@ -21,12 +20,10 @@ from jaxsoccer.behaviours.context import (
     reach_ok,
     select,
     team_sets,
-    with_ok,
 )
 from jaxsoccer.behaviours.evaluation import field_eval, in_play_area, ray_reach
 from jaxsoccer.behaviours.kicking import kick_accel_cmd, kick_rate, smart_kick
 from jaxsoccer.behaviours.movement import intercept
-from jaxsoccer.behaviours.shooting import shoot_with_plan_info, shot_plan
 from jaxsoccer.sim.vecmath import deg2rad, polar, safe_norm, safe_unit, vec_angle, wrap_angle
 
 # ------------------------------------------------------------------------------------ dribbling
@@ -211,34 +208,3 @@ def hard_kick_at_goal(ctx, i):
     wide = (b[0] > 36.0) & (jnp.abs(b[1]) > 10.0)
     tgt = jnp.where(wide, jnp.asarray([45.0, 0.0], b.dtype), jnp.asarray([GOAL_X, 0.0], b.dtype))
     return smart_kick(ctx, i, tgt * fr.sign, ctx.pp.ball_speed_max, 0.5 * ctx.pp.ball_speed_max, 1)
-
-
-def _dribble_preprocess(ctx, i, side=None):
-    """(took_cycle, cmd, intent) of DRIBBLE's preprocess: frozen -> wait, safe shot within 30 m ->
-    shoot, opponent also kicking -> hard kick."""
-    fr = ctx.frame(i)
-    plan = shot_plan(ctx, i, side)
-    shot, intent = shoot_with_plan_info(ctx, i, plan)
-    can_shoot = ctx.kickable[i] & plan.found & (plan.dist <= NPC_SHOOT_DIST) & ~ctx.frozen[i]
-    hard = opponent_kickable(ctx, i) & ctx.kickable[i]
-    cmd = first_of([(ctx.frozen[i], cmd_none(True, fr.pos.dtype)), (can_shoot, shot), (hard, hard_kick_at_goal(ctx, i))], cmd_none(False, fr.pos.dtype))
-    return ctx.frozen[i] | can_shoot | hard, with_ok(cmd, True), jnp.where(can_shoot, intent, 0.0)
-
-
-def dribble_info(ctx, i, side=None):
-    """(command, intent) of DRIBBLE (see :func:`dribble`)."""
-    fr = ctx.frame(i)
-    took, pre, intent = _dribble_preprocess(ctx, i, side)
-    ds = dribble_search(ctx, i, side)
-    k = jnp.argmax(ds.value)
-    have = ds.valid[k]
-    dcmd = kick_accel_cmd(ctx, i, ds.accel[k], True, fr)
-    out = first_of([(took, pre), (have & ctx.kickable[i], dcmd)], cmd_none(False, fr.pos.dtype))
-    return out, jnp.where(took, intent, 0.0)
-
-
-def dribble(ctx, i, side=None):
-    """DRIBBLE (spec 4.3): preprocess (wait / shoot / hard kick), else the best short dribble of the
-    16 x 3 search (first action: its kick). ok per spec 4.5: True if the preprocess took the cycle
-    or a dribble was executed, else False (no command)."""
-    return dribble_info(ctx, i, side)[0]

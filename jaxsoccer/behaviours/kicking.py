@@ -1,12 +1,12 @@
 """Kick planning: the kick rate, kicks that produce a wanted ball acceleration, and ``smart_kick``
-(one kick, else a two-kick plan through intermediate spots in the kickable area)."""
+(up to three kicks through the kick table's intermediate ball states around the body)."""
 
 from __future__ import annotations
 
 import jax.numpy as jnp
 import numpy as np
 
-from jaxsoccer.behaviours.context import cmd_kick, cmd_none, first_of, own_state, select, with_ok
+from jaxsoccer.behaviours.context import cmd_kick, cmd_none, first_of, own_state, team_sets
 from jaxsoccer.sim.vecmath import polar, rad2deg, safe_norm, safe_unit, vec_angle, wrap_angle
 
 
@@ -41,10 +41,38 @@ def max_speed_along(vb, u, amax, smax):
     return jnp.where(disc >= 0, jnp.clip(s, 0.0, smax), 0.0)
 
 
-# 2-kick plan: intermediate ball spots in the kicker's body frame at the next cycle
-_R2 = np.array([0.5, 0.7, 0.9])
-_A2 = np.deg2rad(np.arange(8) * 45.0 - 180.0)
-_SPOTS = np.stack(np.meshgrid(_R2, _A2, indexing="ij"), -1).reshape(-1, 2)  # (24, 2) radius, angle
+# the kick table (spec 4.1, librcsc's KickTable): intermediate ball states on three rings around
+# the body, radius player_size + ball_size + kickable_margin x RING, with RING_POINTS points each
+RINGS = (0.3, 0.5, 0.7)
+RING_POINTS = (8, 12, 15)
+_STATES = np.concatenate(
+    [np.stack([np.full(n, r), np.deg2rad(np.arange(n) * 360.0 / n - 180.0)], -1) for r, n in zip(RINGS, RING_POINTS)]
+)  # (35, 2): ring factor, direction relative to the body (rad)
+N_STATES = len(_STATES)
+
+
+def _opponent_penalty(ctx, i, pts, t):
+    """Spec 4.1's penalties of intermediate ball positions ``pts`` (..., 2, own frame) reached at
+    cycle ``t``: -600 if an opponent could kick the ball there next cycle, -500 if it could tackle
+    it there, -300 if it could tackle it a cycle later (opponents drift with their velocity)."""
+    fr = ctx.frame(i)
+    pp = ctx.pp
+    _, _, oi, ov = team_sets(ctx, i)
+    decay = ctx.decay[oi]
+    opp = fr.pos[oi] + fr.vel[oi] * ((1.0 - decay**t) / (1.0 - decay))[:, None]  # (O, 2)
+    d = safe_norm(pts[..., None, :] - opp)  # (..., O)
+    speed = jnp.broadcast_to(jnp.asarray(pp.player_speed_max), (ctx.num_players,))[oi]
+    kick = jnp.any(ov & (d < ctx.kick_area[oi] + speed), -1)
+    tackle = jnp.any(ov & (d < pp.tackle_dist), -1)
+    tackle_next = jnp.any(ov & (d < pp.tackle_dist + speed), -1)
+    return 600.0 * kick + 500.0 * tackle + 300.0 * (tackle_next & ~tackle)
+
+
+def _clear_of_body(a, b, centre, radius):
+    """The ball's straight move from ``a`` to ``b`` keeps ``radius`` from the player at ``centre``."""
+    ab = b - a
+    t = jnp.clip(jnp.sum((centre - a) * ab, -1) / jnp.maximum(jnp.sum(ab * ab, -1), 1e-9), 0.0, 1.0)
+    return safe_norm(a + ab * t[..., None] - centre) >= radius
 
 
 def smart_kick(ctx, i, target_world, speed, speed_thr, max_kicks=3):
@@ -53,43 +81,84 @@ def smart_kick(ctx, i, target_world, speed, speed_thr, max_kicks=3):
 
 
 def smart_kick_info(ctx, i, target_world, speed, speed_thr, max_kicks=3):
-    """(command, two_kick) of spec 4.1 smart_kick towards ``target_world`` (world frame, m) with first speed ``speed``
-    (m/cycle, capped at ball_speed_max), successful if at least ``speed_thr`` is reached within
-    ``max_kicks`` kicks. One kick when it suffices (its own maximum counts if >= speed_thr), else
-    the first kick of the best two-kick plan; otherwise the best preparatory kick with ok False.
-    No command (ok False) when the ball is not kickable (HFO's 1.03 m test). ``two_kick`` says
-    the command is the first of a two-kick plan (callers that keep intentions, like the scripted
-    players, then execute the second kick next cycle without re-planning)."""
+    """(command, multi) of spec 4.1 ``smart_kick`` (librcsc ``Body_SmartKick`` over its kick
+    table) towards ``target_world`` (world frame, m) with first speed ``speed`` (m/cycle, capped
+    at ball_speed_max), successful (ok) if the best sequence reaches at least ``speed_thr``.
+
+    Sequences of up to ``max_kicks`` kicks: release now; or move the ball to one of the 35 table
+    states around the body (the player drifting with its velocity), then release; or through two
+    states, then release. The ball's velocity carries over between kicks and each kick is limited
+    by the kick rate where the ball then lies; a move may not pass through the player's body.
+    States may lie behind the player, away from the target. Score: 1000; a release below
+    ``speed``: -10000 - 100000 x shortfall, or -50 for a single kick reaching ``speed_thr``;
+    -50 for 2 kicks, -200 for 3; multi-kick release power above 94: -75 (above 90: -25);
+    -0.5 x release power; the opponents' threat to intermediate positions (:func:`_opponent_penalty`).
+    The first kick of the best sequence is executed; ``multi`` says it is the first of several
+    (the scripted players continue it next cycle). No command (ok False) when the ball is not
+    kickable (HFO's 1.03 m test)."""
     fr, p, v, body = own_state(ctx, i)
     pp = ctx.pp
+    dt = p.dtype
     tgt = target_world * fr.sign
     b, vb = fr.ball_pos, fr.ball_vel
-    u = safe_unit(tgt - b)
-    smax = jnp.asarray(pp.ball_speed_max, b.dtype)
-    speed = jnp.minimum(jnp.asarray(speed, b.dtype), smax)
-    rate, amax = kick_rate(ctx, i, fr)
-    s1 = max_speed_along(vb, u, amax, smax)
-    one_ok = s1 >= speed_thr
-    a1 = jnp.minimum(speed, s1) * u - vb
-    # two kicks: first kick puts the ball at spot c (after the step), second kick from there
-    p1 = p + v
-    rad, ang = jnp.asarray(_SPOTS[:, 0], b.dtype), jnp.asarray(_SPOTS[:, 1], b.dtype)
-    c = p1 + polar(rad, body + ang)  # (24, 2)
-    a_first = c - b - vb
-    first_ok = safe_norm(a_first) <= amax
-    w1 = (c - b) * pp.ball_decay
-    rate2 = ctx.kpr[i] * (1.0 - 0.25 * jnp.abs(ang) / jnp.pi - 0.25 * (rad - ctx.psize[i] - pp.ball_size) / ctx.kmargin[i])
-    amax2 = jnp.minimum(pp.maxpower * rate2, pp.ball_accel_max)
-    s2 = max_speed_along(w1, u, amax2, smax)
-    s2 = jnp.where(first_ok & (safe_norm(c - b) <= smax), s2, 0.0)
-    score2 = jnp.minimum(s2, speed) - 0.01 * safe_norm(a_first)
-    g = jnp.argmax(score2)
-    two_ok = (max_kicks >= 2) & (s2[g] >= speed_thr)
+    smax = jnp.asarray(pp.ball_speed_max, dt)
+    speed = jnp.minimum(jnp.asarray(speed, dt), smax)
+    bd = pp.ball_decay
+    d = ctx.decay[i]
+    rate0, amax0 = kick_rate(ctx, i, fr)
+    # the table's states at cycles 1 and 2, and the kick rate there
+    ring = jnp.asarray(_STATES[:, 0], dt)
+    rel = jnp.asarray(_STATES[:, 1], dt)
+    rad = ctx.psize[i] + pp.ball_size + ctx.kmargin[i] * ring
+    off = polar(rad, body + rel)  # (S, 2)
+    p1, p2 = p + v, p + v + v * d
+    c1, c2 = p1 + off, p2 + off
+    rate_s = ctx.kpr[i] * (1.0 - 0.25 * jnp.abs(rel) / jnp.pi - 0.25 * (rad - ctx.psize[i] - pp.ball_size) / ctx.kmargin[i])
+    amax_s = jnp.minimum(pp.maxpower * rate_s, pp.ball_accel_max)
+    body_r = ctx.psize[i] + pp.ball_size
+
+    def release(vel_before, at, rate, amax):
+        """(reachable speed, release power) of the final kick from ``at`` with the ball moving
+        at ``vel_before``."""
+        u = safe_unit(tgt - at)
+        s = max_speed_along(vel_before, u, amax, smax)
+        r = jnp.minimum(speed, s)
+        power = safe_norm(r[..., None] * u - vel_before) / jnp.maximum(rate, 1e-6)
+        return s, power
+
+    # one kick
+    s_1, pw_1 = release(vb, b, rate0, amax0)
+    # two kicks: to state j, release from there
+    w1 = c1 - b
+    a1 = w1 - vb
+    ok1 = (safe_norm(a1) <= amax0) & (safe_norm(w1) <= smax) & _clear_of_body(b, c1, 0.5 * (p + p1), body_r)
+    s_2, pw_2 = release(w1 * bd, c1, rate_s, amax_s)
+    # three kicks: to state j, then state k, release from k
+    w2 = c2[None, :, :] - c1[:, None, :]  # (S, S, 2)
+    a2 = w2 - (w1 * bd)[:, None, :]
+    ok2 = ok1[:, None] & (safe_norm(a2) <= amax_s[:, None]) & (safe_norm(w2) <= smax) & _clear_of_body(c1[:, None, :], c2[None, :, :], 0.5 * (p1 + p2), body_r)
+    s_3, pw_3 = release(w2 * bd, c2[None, :, :], rate_s[None, :], amax_s[None, :])
+
+    def score(s, power, n_kicks, threat):
+        short = jnp.maximum(speed - s, 0.0)
+        miss = jnp.where((n_kicks == 1) & (s >= speed_thr), 50.0, 10000.0 + 100000.0 * short)
+        out = 1000.0 - jnp.where(s < speed, miss, 0.0) - 0.5 * power - threat
+        if n_kicks > 1:
+            out = out - (50.0 if n_kicks == 2 else 200.0) - jnp.where(power > 94.0, 75.0, jnp.where(power > 90.0, 25.0, 0.0))
+        return out
+
+    th1 = _opponent_penalty(ctx, i, c1, 1.0)
+    th2 = _opponent_penalty(ctx, i, c2, 2.0)
+    sc1 = score(s_1, pw_1, 1, 0.0)
+    sc2 = jnp.where(ok1 & (max_kicks >= 2), score(s_2, pw_2, 2, th1), -jnp.inf)
+    sc3 = jnp.where(ok2 & (max_kicks >= 3), score(s_3, pw_3, 3, th1[:, None] + th2[None, :]), -jnp.inf)
+    k2, k3 = jnp.argmax(sc2), jnp.argmax(sc3.reshape(-1))
+    best = jnp.argmax(jnp.stack([sc1, sc2[k2], sc3.reshape(-1)[k3]]))
+    j3 = k3 // N_STATES
+    reach = jnp.stack([s_1, s_2[k2], s_3.reshape(-1)[k3]])[best]
+    ok = reach >= speed_thr
+    a_now = jnp.stack([jnp.minimum(speed, s_1) * safe_unit(tgt - b) - vb, a1[k2], a1[j3]])[best]
+    cmd = kick_accel_cmd(ctx, i, a_now, ok, fr)
     kickable = ctx.kickable[i]
-    cmd1 = kick_accel_cmd(ctx, i, a1, True, fr)
-    cmd2 = kick_accel_cmd(ctx, i, a_first[g], True, fr)
-    prep_ok = (max_kicks >= 2) & (s2[g] > s1)
-    fallback = select(prep_ok, with_ok(cmd2, False), with_ok(cmd1, False))
-    out = first_of([(~kickable, cmd_none(False, b.dtype)), (one_ok, cmd1), (two_ok, cmd2)], fallback)
-    two = kickable & ~one_ok & (two_ok | prep_ok)
-    return out, two
+    out = first_of([(~kickable, cmd_none(False, dt))], cmd)
+    return out, kickable & (best > 0) & ok

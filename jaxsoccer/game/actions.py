@@ -6,7 +6,7 @@ Modes (``EnvConfig.actions``):
   seed 002's {MOVE, SHOOT, DRIBBLE}; PASS and MARK_PLAYER are expanded per teammate / opponent,
   the k-th entry addressing the k-th nearest one (the order of the observation's player blocks).
   Behaviours come from :mod:`jaxsoccer.behaviours`. Legal-action masks follow seed 004 (kickable ->
-  SHOOT / PASS / DRIBBLE, otherwise MOVE / GO_TO_BALL / REORIENT / INTERCEPT; NOOP always legal).
+  SHOOT / PASS / DRIBBLE, otherwise MOVE / GO_TO_BALL / REORIENT / INTERCEPT and NOOP).
 * ``low_level``: parameterised ``(type, params)``; types DASH, TURN, TACKLE, KICK; params
   ``(A, 6)`` = dash power [-100, 100], dash direction [-180, 180], turn [-180, 180], tackle
   direction [-180, 180], kick power [0, 100], kick direction [-180, 180] (degrees, relative to
@@ -448,8 +448,12 @@ def _any_commands(spec, world, params, layout, ctx, slots, action, dense=False):
         lq = jnp.stack([q[0], q[1], q[0], q[0], q[0], q[1]])
         lk, lp, la, lok = low_level_command(world, params, i, low_t, lq)
         target = denormalise_target(jnp.clip(q[:2], -1.0, 1.0), layout.side[i])
-        by_unum = lambda same: jnp.argmax((unum == jnp.round(q[0]).astype(jnp.int32)) & ((side == layout.side[i]) == same) & (jnp.arange(P) != i))
-        hk, hp, ha, hok, hint = _dispatch(skills, ctx, i, behaviours, a, (by_unum(True), by_unum(False), target, jnp.clip(q[2], 0.0, 3.0)), dense)
+        match = lambda same: (unum == jnp.round(q[0]).astype(jnp.int32)) & ((side == layout.side[i]) == same) & (jnp.arange(P) != i) & world.enabled
+        mate, opp = match(True), match(False)
+        hk, hp, ha, hok, hint = _dispatch(skills, ctx, i, behaviours, a, (jnp.argmax(mate), jnp.argmax(opp), target, jnp.clip(q[2], 0.0, 3.0)), dense)
+        # PASS / MARK_PLAYER naming no such player: no command, failure (HFO's agent finds nobody)
+        unknown = ((a == PASS) & ~jnp.any(mate)) | ((a == MARK_PLAYER) & ~jnp.any(opp))
+        hk, hok = jnp.where(unknown, ph.NONE, hk), hok & ~unknown
         is_low = a <= KICK
         outs.append(
             (jnp.where(is_low, lk, hk), jnp.where(is_low, lp, hp), jnp.where(is_low, la, ha), jnp.where(is_low, lok, hok), jnp.where(is_low, 0.0, hint))
@@ -521,7 +525,7 @@ def action_mask(spec: ActionSpec, world, layout, physics=None):
             return jnp.ones((A, len(ACTION_STRINGS)), bool).at[:, QUIT].set(False)
         return jnp.ones((A, n), bool)
     ids = np.array([a for a, _ in spec.table])
-    with_ball = np.isin(ids, [SHOOT, PASS, DRIBBLE, KICK_TO, NOOP])
+    with_ball = np.isin(ids, [SHOOT, PASS, DRIBBLE, KICK_TO])  # seed 004: the ball must be played
     without = np.isin(ids, [MOVE, GO_TO_BALL, REORIENT, INTERCEPT, MOVE_TO, NOOP])
     goalie = jnp.asarray(layout.goalie)[slots]
     base = jnp.ones((A, n), bool)

@@ -196,16 +196,20 @@ def handcoded_onball(ctx, i, side=1):
     dist = jnp.where(good, safe_norm(mp - p), jnp.inf)
     mate = mi[jnp.argmin(dist)]
     shot, s_int = sk.shoot_info(ctx, i, side)
-    drib, d_int = sk.dribble_info(ctx, i, side)
+    drib = _hfo_dribble(ctx, i, side)
     cmd = sk.first_of([(shoot_c, shot), (jnp.any(good), sk.pass_to(ctx, i, mate, side))], drib)
-    return cmd, jnp.where(shoot_c, s_int, jnp.where(jnp.any(good), 0.0, d_int))
+    return cmd, jnp.where(shoot_c, s_int, 0.0)
+
+
+def _hfo_dribble(ctx, i, side):
+    """An HFO agent's DRIBBLE (these styles are HFO example agents): never a shot (hfo.md 4.3)."""
+    return sk.dribble_agent(ctx, i, jnp.zeros((sk.INTENT_WIDTH,), ctx.world.pos.dtype), side)[0]
 
 
 def random_onball(ctx, i, u, side=1):
     """The random high-level offense with the ball (spec 7.4): SHOOT or DRIBBLE, p = 1/2."""
     shot, s_int = sk.shoot_info(ctx, i, side)
-    drib, d_int = sk.dribble_info(ctx, i, side)
-    return sk.select(u < 0.5, shot, drib), jnp.where(u < 0.5, s_int, d_int)
+    return sk.select(u < 0.5, shot, _hfo_dribble(ctx, i, side)), jnp.where(u < 0.5, s_int, 0.0)
 
 
 def _ds(ctx, a, b):
@@ -355,9 +359,13 @@ def npc_commands(state, params, layout, offense_style="agent2d", defense_style="
                 intent = outs[-1][1]
                 for j in range(len(outs) - 2, -1, -1):
                     intent = jnp.where(sid == j, outs[j][1], intent)
-            # a pending second kick (spec 7.1 step 3: continue the intention) wins over re-planning
+            # a pending second kick (spec 7.1 step 3: continue the intention) wins over re-planning,
+            # but not over a safe shot: agent2d's preprocess checks the shot before the intention
             pend_speed = c.memory[i_s, 0]
-            pending = (pend_speed > 0) & ~c.frozen[i_s]
+            shot_first = (sid_table[i_s] == onb_styles.index("agent2d")) if "agent2d" in onb_styles else jnp.asarray(False)
+            plan = sk.shot_plan(c, i_s, 1)
+            safe_shot = shot_first & plan.found & (plan.dist <= sk.NPC_SHOOT_DIST)
+            pending = (pend_speed > 0) & ~c.frozen[i_s] & ~safe_shot
             cont = sk.smart_kick(c, i_s, c.memory[i_s, 1:3], pend_speed, 0.9 * pend_speed, 1)
             oc = sk.select(pending, cont, oc)
             intent = jnp.where(pending, 0.0, intent)
