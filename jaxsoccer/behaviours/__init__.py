@@ -42,10 +42,15 @@ frozen, never tuned towards any measured result):
   0-3 turns counted from the inertia limits 180 / (1 + inertia |v|) of successive turns; no
   stamina, no noise, no reaction delay for opponents. intercept() heads with the tolerance the
   table assumed (asin(control radius / distance)), so plan and execution agree.
-* smart_kick: one kick, else a two-kick plan over 24 intermediate ball spots in the kickable area;
-  no three-kick plans (so from a ball at rest the fastest shot is about 2.6-2.8 m/cycle, where
-  agent2d reaches 3.0). If neither reaches ``speed_thr`` it makes the best preparatory kick and
-  reports failure (agent2d holds the ball and reports failure too).
+* smart_kick: the spec's kick table (35 intermediate states on three rings, sequences of up to
+  three kicks, the spec's scores); the opponents' threat to an intermediate position is the
+  distance test of :func:`jaxsoccer.behaviours.kicking._opponent_penalty` (no reaction model),
+  and no "might miss" term (kick noise). A sequence is re-planned every cycle, as HFO's SHOOT is.
+* the agent's DRIBBLE (``agent_dribble``) follows HFO's doDribble: no shot; turn to the forward
+  direction; the best short dribble if it beats holding, else ``Body_HoldBall`` (``holding``:
+  turn, keep in front, best keep point, stop; the keep-point score uses the opponents' control
+  and tackle distances and the keep-distance rate, not their body lines); the queued dribble
+  turns / dashes continue on the next DRIBBLE or REORIENT without the ball.
 * the action-chain search of agent2d has depth 1 here (passes, short dribbles and self passes are
   scored with the field evaluation E of their end state; no crosses, no second actions).
 * shot safety (spec 4.3): the goalie / field opponents may not reach the ball (radius 1.2 m catch
@@ -55,7 +60,8 @@ frozen, never tuned towards any measured result):
 
 Modules, bottom to top: ``context`` (BodyCmd, SkillContext and the intercept table, the reach
 model), ``movement``, ``kicking``, ``evaluation``, ``formation``, ``shooting``, ``passing``,
-``dribbling``, ``high_level`` (HFO's actions), ``defence``, ``goalkeeper``. This package exports
+``dribbling``, ``holding``, ``agent_dribble``, ``high_level`` (HFO's actions), ``defence``,
+``goalkeeper``. This package exports
 every public name of them, so ``from jaxsoccer import behaviours as sk; sk.shoot(ctx, i)`` works.
 """
 

@@ -1,5 +1,5 @@
-"""Dribbling (hfo.md 4.3): the short-dribble and self-pass searches, holding the ball, DRIBBLE and
-DRIBBLE_TO."""
+"""Dribbling (hfo.md 4.3): the short-dribble and self-pass searches, DRIBBLE_TO, and the hard kick
+at goal of the scripted players' preprocess. The agent's DRIBBLE is ``agent_dribble``."""
 
 from __future__ import annotations
 

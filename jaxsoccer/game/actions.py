@@ -412,8 +412,7 @@ def _dispatch(skills, ctx, slot, used, aid, args, dense):
     continued or queued one)."""
 
     dt = ctx.world.pos.dtype
-    no_intent = jnp.zeros((skills.INTENT_WIDTH,), dt)
-    none = lambda x: (skills.BodyCmd.make(ph.NONE, 0.0, 0.0, False, dtype=dt), no_intent)
+    none = lambda x: (skills.BodyCmd.make(ph.NONE, 0.0, 0.0, False, dtype=dt), jnp.zeros((skills.INTENT_WIDTH,), dt))
     kinds, pows, angs, oks, intents = [], [], [], [], []
     for b in used:
         fn = lambda x, b=b: _behaviour(skills, b, x[0], slot, *x[1])
