@@ -341,7 +341,8 @@ def npc_commands(state, params, layout, offense_style="agent2d", defense_style="
         i_star, on = onball_slot(ctx)
         style_ok = jnp.asarray(np.array([s in off_st and off_st[s] != "passive" for s in range(P)]))[i_star]
         use = on & style_ok
-        sid_table = jnp.asarray(np.array([onb_styles.index(off_st[s]) if s in off_st and off_st[s] in onb_styles else 0 for s in range(P)], np.int32))
+        # a numpy constant: the branch below runs under custom_vmap and may not close over arrays of the trace
+        sid_np = np.array([onb_styles.index(off_st[s]) if s in off_st and off_st[s] in onb_styles else 0 for s in range(P)], np.int32)
 
         def onball(x):
             c, i_s, uu = x
@@ -354,7 +355,7 @@ def npc_commands(state, params, layout, offense_style="agent2d", defense_style="
             if len(outs) == 1:
                 oc, intent = outs[0]
             else:
-                sid = sid_table[i_s]
+                sid = jnp.asarray(sid_np)[i_s]
                 oc = sk.first_of([(sid == j, cc) for j, (cc, _) in enumerate(outs[:-1])], outs[-1][0])
                 intent = outs[-1][1]
                 for j in range(len(outs) - 2, -1, -1):
@@ -362,7 +363,7 @@ def npc_commands(state, params, layout, offense_style="agent2d", defense_style="
             # a pending second kick (spec 7.1 step 3: continue the intention) wins over re-planning,
             # but not over a safe shot: agent2d's preprocess checks the shot before the intention
             pend_speed = c.memory[i_s, 0]
-            shot_first = (sid_table[i_s] == onb_styles.index("agent2d")) if "agent2d" in onb_styles else jnp.asarray(False)
+            shot_first = (jnp.asarray(sid_np)[i_s] == onb_styles.index("agent2d")) if "agent2d" in onb_styles else jnp.asarray(False)
             plan = sk.shot_plan(c, i_s, 1)
             safe_shot = shot_first & plan.found & (plan.dist <= sk.NPC_SHOOT_DIST)
             pending = (pend_speed > 0) & ~c.frozen[i_s] & ~safe_shot
