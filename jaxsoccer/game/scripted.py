@@ -5,10 +5,11 @@ Entry point::
     commands, memory = npc_commands(state, params, layout, offense_style, defense_style, key)
 
 ``commands`` is a :class:`physics.Commands` for all P slots (controlled agents get NONE),
-``memory`` the new ``EnvState.npc_memory`` (P, 8): columns 0-2 a pending second kick of a two-kick
-plan (first ball speed, target x, y in world metres; speed 0 = none), executed next cycle without
-re-planning (spec 7.1 step 3, "continue the intention"); column 3 agent2d's stamina recovery-mode
-flag. ``key`` is split once: one ``jax.random.uniform`` draw per cycle for the whole
+``memory`` the new ``EnvState.npc_memory`` (P, 8): columns 0-2 the pending kick of a multi-kick
+plan (first ball speed, target x, y in world metres; speed 0 = none), released next cycle with one
+kick (spec 7.1 step 3, "continue the intention"; after the first kick of a three-kick plan this
+releases a kick early); column 3 agent2d's stamina recovery-mode flag; columns 4-7 the controlled
+agents' queued intentions (written by the env). ``key`` is split once: one ``jax.random.uniform`` draw per cycle for the whole
 team (the random styles).
 
 Styles (``EnvConfig.offense_team`` / ``defense_team``; a tuple or a comma-separated string gives one
