@@ -140,6 +140,11 @@ def basic_offensive_kick(ctx, i, ps: sk.PassSet, side=1):
 
 def agent2d_onball(ctx, i, side=1):
     """Spec 7.1 steps 2-4 for the player on the ball (one per game): (command, intent)."""
+    return _agent2d_onball(ctx, i, side)[:2]
+
+
+def _agent2d_onball(ctx, i, side=1):
+    """(command, intent, shoots): :func:`agent2d_onball` and whether it takes a safe shot."""
     fr = ctx.frame(i)
     plan = sk.shot_plan(ctx, i, side)
     shoot_now = plan.found & (plan.dist <= sk.NPC_SHOOT_DIST)
@@ -170,7 +175,7 @@ def agent2d_onball(ctx, i, side=1):
     intent = jnp.where(
         ctx.frozen[i], zero, jnp.where(shoot_now, shot_intent, jnp.where(hard, zero, jnp.where(chain_ok, jnp.where(best == 0, pass_intent, zero), fb_intent)))
     )
-    return cmd, intent
+    return cmd, intent, shoot_now & ~ctx.frozen[i]
 
 
 def handcoded_onball(ctx, i, side=1):
@@ -347,26 +352,25 @@ def npc_commands(state, params, layout, offense_style="agent2d", defense_style="
 
         def onball(x):
             c, i_s, uu = x
+            no_shot = jnp.asarray(False)
             by_style = {
-                "agent2d": lambda: agent2d_onball(c, i_s, 1),
-                "handcoded": lambda: handcoded_onball(c, i_s, 1),
-                "random": lambda: random_onball(c, i_s, uu[i_s], 1),
+                "agent2d": lambda: _agent2d_onball(c, i_s, 1),
+                "handcoded": lambda: handcoded_onball(c, i_s, 1) + (no_shot,),
+                "random": lambda: random_onball(c, i_s, uu[i_s], 1) + (no_shot,),
             }
             outs = [by_style[st]() for st in onb_styles]
             if len(outs) == 1:
-                oc, intent = outs[0]
+                oc, intent, safe_shot = outs[0]
             else:
                 sid = jnp.asarray(sid_np)[i_s]
-                oc = sk.first_of([(sid == j, cc) for j, (cc, _) in enumerate(outs[:-1])], outs[-1][0])
-                intent = outs[-1][1]
+                oc = sk.first_of([(sid == j, cc) for j, (cc, _, _) in enumerate(outs[:-1])], outs[-1][0])
+                intent, safe_shot = outs[-1][1], outs[-1][2]
                 for j in range(len(outs) - 2, -1, -1):
                     intent = jnp.where(sid == j, outs[j][1], intent)
+                    safe_shot = jnp.where(sid == j, outs[j][2], safe_shot)
             # a pending second kick (spec 7.1 step 3: continue the intention) wins over re-planning,
             # but not over a safe shot: agent2d's preprocess checks the shot before the intention
             pend_speed = c.memory[i_s, 0]
-            shot_first = (jnp.asarray(sid_np)[i_s] == onb_styles.index("agent2d")) if "agent2d" in onb_styles else jnp.asarray(False)
-            plan = sk.shot_plan(c, i_s, 1)
-            safe_shot = shot_first & plan.found & (plan.dist <= sk.NPC_SHOOT_DIST)
             pending = (pend_speed > 0) & ~c.frozen[i_s] & ~safe_shot
             cont = sk.smart_kick(c, i_s, c.memory[i_s, 1:3], pend_speed, 0.9 * pend_speed, 1)
             oc = sk.select(pending, cont, oc)
