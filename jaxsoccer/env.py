@@ -42,7 +42,7 @@ from jaxsoccer.game import actions as act
 from jaxsoccer.game import features, referee, rewards, spaces
 from jaxsoccer.game import scripted as npc
 from jaxsoccer.game.params import EnvConfig, EnvParams
-from jaxsoccer.game.state import IN_GAME, OUT_OF_TIME, EnvState
+from jaxsoccer.game.state import GOAL, IN_GAME, OUT_OF_TIME, EnvState
 from jaxsoccer.render import pixels
 from jaxsoccer.sim.fastrng import uniforms
 from jaxsoccer.sim.sparse import sparse_cond
@@ -157,12 +157,13 @@ class SoccerEnv:
             )
         k_npc, k_act, k_phys = jax.random.split(key, 3)
         lay = self.layout
-        cmd_a, ok, intents = act.agent_commands(self.action_spec, state, action, params, lay, k_act, dense=self.cfg.differentiable)
+        cmd_a, ok, intents, said = act.agent_commands(self.action_spec, state, action, params, lay, k_act, dense=self.cfg.differentiable)
         if self.num_agents:  # a malformed action: no command this cycle (see actions.sanitise)
             dropped = jnp.zeros((lay.num_players,), bool).at[jnp.asarray(lay.agent_slots)].set(invalid)
             cmd_a = cmd_a.replace(kind=jnp.where(dropped, ph.NONE, cmd_a.kind))
             ok = ok & ~invalid
             intents = jnp.where(invalid[:, None], 0.0, intents)
+            said = jnp.where(invalid[:, None], said.at[:, 0].set(-1.0), said)
 
         cmd_n, npc_mem = npc.npc_commands(state, params, lay, self.cfg.offense_team, self.cfg.defense_team, k_npc, dense=self.cfg.differentiable)
         is_agent = jnp.asarray(lay.is_agent)
@@ -174,9 +175,11 @@ class SoccerEnv:
             world = ph.step(state.world, cmd, params.physics, k_phys, collision_iters=self.cfg.collision_iters, differentiable=self.cfg.differentiable)
         status, new = referee.analyse(state, world, params, lay)
         sides = [lay.side[s] for s in lay.agent_slots]
-        terms, mem = rewards.compute(self.cfg.reward, state.reward_mem, world, status, lay.agent_slots, sides, physics=params.physics)
+        scorer = jnp.where(status == GOAL, state.holder, -1)  # the referee credits the goal to the holder
+        terms, mem = rewards.compute(self.cfg.reward, state.reward_mem, world, status, lay.agent_slots, sides, physics=params.physics, scorer=scorer)
         if self.num_agents:  # the agents' queued intentions (behaviours.agent_dribble)
             npc_mem = npc_mem.at[jnp.asarray(lay.agent_slots), act.INTENT_COLUMNS].set(intents.astype(npc_mem.dtype))
+            npc_mem = npc.hear_passes(npc_mem, said, lay, self.cfg.offense_team)
         new = new.replace(reward_mem=mem, last_action_ok=ok, npc_memory=npc_mem)
         reward = sum(terms.values()) if terms else jnp.zeros((self.num_agents,), jnp.float32)
         terminated = (status != IN_GAME) & (status != OUT_OF_TIME)

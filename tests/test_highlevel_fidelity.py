@@ -58,7 +58,7 @@ def test_dribble_never_shoots_and_queues_its_dashes(one_v_zero):
     # the next DRIBBLE without the ball continues the queue (a dash or a turn, not nothing)
     kickable = sk.SkillContext.create(s1.world, params, env.layout, s1.npc_memory).kickable[0]
     if not bool(kickable):
-        cmd, _, new = act.agent_commands(env.action_spec, s1, _act(act.DRIBBLE), params, env.layout, jax.random.PRNGKey(3))
+        cmd, _, new, _ = act.agent_commands(env.action_spec, s1, _act(act.DRIBBLE), params, env.layout, jax.random.PRNGKey(3))
         assert int(cmd.kind[0]) in (ph.DASH, ph.TURN)
         assert float(new[0, 0] + new[0, 1]) == float(intent[0] + intent[1]) - 1
     # any other action drops the queue, as HFO's intention expires when not continued
@@ -119,3 +119,36 @@ def test_tackle_v12_skips_backward_directions_and_prefers_the_goal(one_v_zero):
     # the ray of the chosen direction crosses the goal line inside |y| < 7.01 - 3
     y = 5.6 + np.tan(absolute) * (52.5 - 40.8)
     assert abs(y) < 4.01, f"the tackle aims at y = {y:.1f} on the goal line"
+
+
+def test_agent_pass_is_heard_and_received_by_the_scripted_mate():
+    """HFO's Force_Pass announces the pass; the agent2d mate hears it the next cycle, runs to the
+    ball (doHeardPassReceive, then IntentionReceive for up to five cycles) and receives it."""
+    env, params = jaxsoccer.make("2v1", actions="any", action_mask=False, deterministic=True)
+    lay = env.layout
+    agent = lay.agent_slots[0]
+    mate = [s for s in lay.offense_slots if s != agent][0]
+    _, state = env.reset(jax.random.PRNGKey(0), params)
+    pos = np.zeros((lay.num_players, 2), np.float32)
+    pos[agent], pos[mate], pos[lay.goalie_slot] = (10.0, 0.0), (22.0, 8.0), (50.0, 0.0)
+    w = ph.place(state.world, jnp.asarray(pos), ball_pos=jnp.asarray([10.7, 0.0]), ball_vel=jnp.zeros(2))
+    w = w.replace(body=jnp.zeros_like(w.body), vel=jnp.zeros_like(w.vel))
+    state = state.replace(world=w, ball_prev=w.ball_pos)
+    step = jax.jit(env.step_env)
+    act_pass = (jnp.asarray([act.PASS], jnp.int32), jnp.asarray([[float(lay.unum[mate]), 0.0, 0.0]], jnp.float32))
+    _, state, _, _, _, info = step(jax.random.PRNGKey(1), state, act_pass, params)
+    assert bool(info["last_action_ok"][0]) and int(state.world.kicked[agent]) == 1
+    row = np.asarray(state.npc_memory[mate, sk.RECEIVE_COLUMNS])
+    assert row[0] == sk.HEARD, f"the mate did not hear the pass: {row}"
+    assert np.linalg.norm(row[1:3] - np.asarray(pos[mate])) < 14.0  # a direct, lead or through pass point (+1 m)
+    # the next cycles: the mate runs the receive behaviour (its row counts down) until it has the ball
+    noop = (jnp.asarray([act.NOOP], jnp.int32), jnp.zeros((1, 3), jnp.float32))
+    seen, got = [], False
+    for t in range(25):
+        _, state, _, _, _, info = step(jax.random.PRNGKey(2 + t), state, noop, params)
+        seen.append(float(state.npc_memory[mate, 4]))
+        if float(jnp.linalg.norm(state.world.ball_pos - state.world.pos[mate])) < 1.03:
+            got = True
+            break
+    assert seen[0] == sk.RECEIVE_STEPS, seen
+    assert got, f"the mate never reached the pass (receive rows {seen})"

@@ -153,7 +153,9 @@ from jaxsoccer.behaviours.formation import (  # noqa: F401
     home_and_power,
     normal_dash_power,
     offside_line,
+    our_defense_line,
     recovery_mode,
+    their_defense_line,
 )
 from jaxsoccer.behaviours.goalkeeper import (  # noqa: F401
     GOALIE_APEX_X,
@@ -203,6 +205,14 @@ from jaxsoccer.behaviours.passing import (  # noqa: F401
     forced_pass_point,
     pass_candidates,
     pass_to,
+    pass_to_info,
+)
+from jaxsoccer.behaviours.receiving import (  # noqa: F401
+    HEARD,
+    RECEIVE_COLUMNS,
+    RECEIVE_STEPS,
+    pass_message,
+    receive_pass,
 )
 from jaxsoccer.behaviours.shooting import (  # noqa: F401
     ShotPlan,

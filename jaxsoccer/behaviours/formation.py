@@ -9,7 +9,7 @@ import numpy as np
 from jaxsoccer.behaviours.context import BIG, K_REACH, ball_path
 from jaxsoccer.physics import per_player
 from jaxsoccer.sim import field
-from jaxsoccer.sim.vecmath import safe_norm
+from jaxsoccer.sim.vecmath import deg2rad, wrap_angle
 
 # ------------------------------------------------------------------------------------ formation
 
@@ -56,13 +56,51 @@ def _formation_table():
 _FORMATION = _formation_table()
 
 
+def _second_lowest(x, mask):
+    """librcsc's (first, second) lowest of ``x`` over ``mask``, both starting at 0."""
+    v = jnp.sort(jnp.where(mask, x, BIG))
+    first = jnp.minimum(v[0], 0.0)
+    second = jnp.minimum(v[1], 0.0) if x.shape[0] >= 2 else jnp.asarray(0.0, x.dtype)
+    return first, jnp.maximum(first, second)
+
+
+def their_defense_line(ctx, i):
+    """librcsc's ``theirDefenseLineX`` (= the offside line) for player i, own frame, with full
+    state: the second-deepest opponent (x corrected by its velocity as librcsc does for fresh
+    observations; 0 at least), the deepest one when the opponents have no goalie and the ball is
+    between x = 20 and their penalty line, and the ball's next position when it is deeper.
+    librcsc's smoothing against its previous line (fewer than 11 players) is left out."""
+    fr = ctx.frame(i)
+    opps = (ctx.side != ctx.side[i]) & ctx.world.enabled
+    rate = jnp.where(fr.ball_vel[0] < -1.0, 0.8, 0.25) * 1.05  # defaultPlayerSpeedMax
+    vx = fr.vel[:, 0]
+    facing = jnp.abs(wrap_angle(fr.body)) < deg2rad(100.0)
+    x = fr.pos[:, 0] + jnp.where(vx > 0.0, jnp.minimum(0.8, vx / ctx.decay), jnp.where(facing, 1.5 * rate, 0.0))
+    neg_first, neg_second = _second_lowest(-x, opps)
+    first, second = -neg_first, -neg_second
+    has_goalie = jnp.any(opps & ctx.goalie)
+    pen_x = field.HALF_LENGTH - field.PENALTY_AREA_LENGTH
+    line = jnp.where(~has_goalie & (fr.ball_pos[0] > 20.0) & (fr.ball_pos[0] < pen_x) & (first < pen_x), first, second)
+    line = jnp.maximum(line, 0.0)
+    return jnp.maximum(line, fr.ball_pos[0] + fr.ball_vel[0])
+
+
+def our_defense_line(ctx, i):
+    """librcsc's ``ourDefenseLineX`` for player i, own frame: the second-deepest player of its team
+    (self and goalie included; 0 at most), the deepest one when the team has no goalie and it is
+    in front of the own penalty line, and the ball when it is deeper (no smoothing)."""
+    fr = ctx.frame(i)
+    mates = (ctx.side == ctx.side[i]) & ctx.world.enabled
+    first, second = _second_lowest(fr.pos[:, 0], mates)
+    pen_x = -(field.HALF_LENGTH - field.PENALTY_AREA_LENGTH)
+    line = jnp.where(~jnp.any(mates & ctx.goalie) & (first > pen_x), first, second)
+    return jnp.minimum(line, fr.ball_pos[0])
+
+
 def offside_line(ctx):
-    """World x of the offense's offside line: the deeper of the ball and the second-deepest
-    defender (the ball when there are fewer than two defenders)."""
-    w = ctx.world
-    dx = jnp.where((ctx.side < 0) & w.enabled, w.pos[:, 0], -BIG)
-    second = jnp.sort(dx)[-2] if ctx.num_players >= 2 else jnp.asarray(-BIG, dx.dtype)
-    return jnp.maximum(w.ball_pos[0], second)
+    """World x of the offense's offside line (:func:`their_defense_line` of an offense player)."""
+    i = ctx.offense_slots[0] if ctx.offense_slots else 0
+    return their_defense_line(ctx, i)
 
 
 def formation_home(ctx, i):
@@ -94,22 +132,47 @@ def recovery_mode(ctx, i):
 
 
 def normal_dash_power(ctx, i):
-    """Spec 7.2 normal dash power: 100 for the last field player of its team with the ball less
-    than 20 m ahead of it; recovery mode -> max(0, stamina_inc - 25); a teammate has the ball
-    within 20 m -> min(1.1 stamina_inc, 100); else min(1.7 stamina_inc, 100) (about 77)."""
+    """agent2d's ``Strategy::get_normal_dash_power`` (spec 7.2), its branches in its order: 100
+    behind the own defense line with the ball less than 20 m in front of it; recovery mode ->
+    max(0, stamina_inc - 25); a kickable teammate and the ball within 20 m -> min(1.1 stamina_inc,
+    100); beyond the offside line -> 100; the ball beyond x = 25, 10 m ahead and both our reach
+    cycles 6 ahead of the opponents' -> bound(10, 0.5 stamina_inc, 100); else min(1.7 stamina_inc,
+    100) (about 77)."""
     w = ctx.world
     pp = ctx.pp
     fr = ctx.frame(i)
     P = ctx.num_players
     idx = jnp.arange(P)
     inc = w.recovery[i] * per_player(pp.stamina_inc_max, P, w.pos.dtype)[i]
-    mates = (ctx.side == ctx.side[i]) & w.enabled & ~ctx.goalie
-    line = jnp.min(jnp.where(mates, fr.pos[:, 0], BIG))
-    last = fr.pos[i, 0] <= line + 1e-6
-    ball_near = fr.ball_pos[0] < fr.pos[i, 0] + 20.0
-    mate_ball = jnp.any(mates & (idx != i) & ctx.kickable & (safe_norm(fr.pos - fr.pos[i]) < 20.0))
-    normal = jnp.where(mate_ball, jnp.minimum(1.1 * inc, 100.0), jnp.minimum(1.7 * inc, 100.0))
-    return jnp.where(recovery_mode(ctx, i), jnp.maximum(0.0, inc - 25.0), jnp.where(last & ball_near & ~ctx.goalie[i], pp.max_dash_power, normal))
+    x, bx = fr.pos[i, 0], fr.ball_pos[0]
+    line = our_defense_line(ctx, i)
+    behind = (line > x) & (bx < line + 20.0)
+    mates = (ctx.side == ctx.side[i]) & w.enabled & (idx != i)
+    opps = (ctx.side != ctx.side[i]) & w.enabled
+    mate_ball = jnp.any(mates & ctx.kickable) & (ctx.ball_dist[i] < 20.0)
+    offside = x > their_defense_line(ctx, i)
+    opp_min = jnp.min(jnp.where(opps, ctx.reach, K_REACH))
+    mate_min = jnp.min(jnp.where(mates, ctx.reach, K_REACH))
+    ahead = (bx > 25.0) & (bx > x + 10.0) & (ctx.reach[i] < opp_min - 6) & (mate_min < opp_min - 6)
+    full = pp.max_dash_power
+    return first_value(
+        [
+            (behind, full),
+            (recovery_mode(ctx, i), jnp.maximum(0.0, inc - 25.0)),
+            (mate_ball, jnp.minimum(1.1 * inc, full)),
+            (offside, full),
+            (ahead, jnp.clip(0.5 * inc, 0.1 * full, full)),
+        ],
+        jnp.minimum(1.7 * inc, full),
+    )
+
+
+def first_value(pairs, default):
+    """The value of the first (condition, value) pair whose condition holds, else ``default``."""
+    out = default
+    for cond, val in reversed(pairs):
+        out = jnp.where(cond, val, out)
+    return out
 
 
 def home_and_power(ctx, i):

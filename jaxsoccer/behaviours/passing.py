@@ -122,6 +122,11 @@ def pass_to(ctx, i, mate, side=None):
     forced direct pass; smart_kick(point, v0, 0.96 v0, 3). ok False when not kickable, when the
     receiver is not a valid teammate (not enabled, other team, itself, x < -10 in its frame) or
     the kick planner fails; True whenever the player collided with the ball."""
+    return pass_to_info(ctx, i, mate, side)[0]
+
+
+def pass_to_info(ctx, i, mate, side=None):
+    """(:func:`pass_to`'s command, its receive point in world metres)."""
     fr = ctx.frame(i)
     mate = jnp.asarray(mate, jnp.int32)
     ps = pass_candidates(ctx, i, side)
@@ -139,4 +144,4 @@ def pass_to(ctx, i, mate, side=None):
     mc = jnp.clip(mate, 0, P - 1)
     valid_mate = (mate >= 0) & (mate < P) & (mate != i) & (ctx.side[mc] == ctx.side[i]) & ctx.world.enabled[mc] & (fr.pos[mc, 0] > -10.0)
     cmd = select(valid_mate, cmd, cmd_none(False, pt.dtype))
-    return with_ok(cmd, (cmd.ok & valid_mate) | ctx.world.coll_ball[i])
+    return with_ok(cmd, (cmd.ok & valid_mate) | ctx.world.coll_ball[i]), pt * fr.sign

@@ -38,7 +38,7 @@ from jaxsoccer.behaviours.context import hfo_kickable_distance
 from jaxsoccer.game import spaces
 from jaxsoccer.physics import PhysicsParams
 from jaxsoccer.sim.sparse import sparse_cond
-from jaxsoccer.sim.vecmath import rad2deg, safe_norm, wrap_angle
+from jaxsoccer.sim.vecmath import rad2deg, safe_norm, safe_unit, wrap_angle
 
 # HFO action ids (spec hfo.md section 4; HFO's numbering), plus seed 001's thesis behaviours.
 # fmt: off
@@ -345,7 +345,9 @@ DENSE_BEHAVIOURS = (NOOP, REORIENT, GO_TO_BALL, CATCH, MOVE_TO)
 def agent_commands(spec: ActionSpec, state, action, params, layout, key, *, dense: bool = False):
     """Commands for the controlled players: (physics.Commands over all P slots with NONE for the
     others, ok (A,) = the success value of each agent's behaviour, HFO's last-action flag,
-    intents (A, 4) = each agent's queued intention after this cycle, for its memory row).
+    intents (A, 4) = each agent's queued intention after this cycle, for its memory row,
+    said (A, 3) = the pass message each agent says, (receiver slot or -1, receive point x, y)
+    in world metres: HFO's ``Force_Pass`` announces its pass to the receiver).
 
     ``dense=True`` computes every behaviour of the table for every game (differentiable mode);
     otherwise the planners run only for the games whose agent chose them (``sparse_cond``)."""
@@ -355,8 +357,9 @@ def agent_commands(spec: ActionSpec, state, action, params, layout, key, *, dens
     slots = jnp.asarray(layout.agent_slots, jnp.int32)
     P = layout.num_players
     no_intents = jnp.zeros((A, skills.INTENT_WIDTH), world.pos.dtype)
+    silent = jnp.zeros((A, 3), world.pos.dtype).at[:, 0].set(-1.0)
     if A == 0:
-        return ph.Commands.none(P, world.pos.dtype), jnp.zeros((0,), bool), no_intents
+        return ph.Commands.none(P, world.pos.dtype), jnp.zeros((0,), bool), no_intents, silent
     sides = jnp.asarray(layout.side)[slots]
 
     if spec.mode == "low_level":
@@ -364,12 +367,12 @@ def agent_commands(spec: ActionSpec, state, action, params, layout, key, *, dens
         kind, power, angle, ok = jax.vmap(lambda i, a, q: low_level_command(world, params, i, a, q))(
             slots, jnp.asarray(t, jnp.int32), jnp.asarray(p, world.pos.dtype)
         )
-        return _scatter(world, P, slots, kind, power, angle), ok, no_intents
+        return _scatter(world, P, slots, kind, power, angle), ok, no_intents, silent
     if spec.mode == "dash":
         a = jnp.clip(jnp.asarray(action, world.pos.dtype), -1.0, 1.0)
         q = jnp.zeros((A, 6), world.pos.dtype).at[:, 0].set(100.0 * a[:, 0]).at[:, 1].set(180.0 * a[:, 1])
         kind, power, angle, ok = jax.vmap(lambda i, q: low_level_command(world, params, i, jnp.int32(0), q))(slots, q)
-        return _scatter(world, P, slots, kind, power, angle), ok, no_intents
+        return _scatter(world, P, slots, kind, power, angle), ok, no_intents, silent
     ctx = skills.SkillContext.create(world, params, layout, state.npc_memory)
     if spec.mode == "any":
         return _any_commands(spec, world, params, layout, ctx, slots, action, dense)
@@ -402,31 +405,28 @@ def agent_commands(spec: ActionSpec, state, action, params, layout, key, *, dens
         mates = _rank_slots(world, layout, slot, True)  # compaction must see the game batch axis
         opps = _rank_slots(world, layout, slot, False)
         outs.append(_dispatch(skills, ctx, slot, used, aid[k], (mates[arg[k]], opps[arg[k]], xy[k], speed[k]), dense))
-    kind, power, angle, ok, intents = (jnp.stack(z) for z in zip(*outs))
-    return _scatter(world, P, slots, kind, power, angle), ok, intents
+    kind, power, angle, ok, intents, said = (jnp.stack(z) for z in zip(*outs))
+    return _scatter(world, P, slots, kind, power, angle), ok, intents, said
 
 
 def _dispatch(skills, ctx, slot, used, aid, args, dense):
-    """(kind, power, angle, ok, intent) of behaviour ``aid`` (one of ``used``) for player ``slot``
-    (static); ``intent`` is the agent's new queued intention row (zeros unless DRIBBLE or REORIENT
-    continued or queued one)."""
+    """(kind, power, angle, ok, intent, said) of behaviour ``aid`` (one of ``used``) for player
+    ``slot`` (static); ``intent`` is the agent's new queued intention row (zeros unless DRIBBLE or
+    REORIENT continued or queued one), ``said`` its pass message (receiver -1: none)."""
 
     dt = ctx.world.pos.dtype
-    none = lambda x: (skills.BodyCmd.make(ph.NONE, 0.0, 0.0, False, dtype=dt), jnp.zeros((skills.INTENT_WIDTH,), dt))
-    kinds, pows, angs, oks, intents = [], [], [], [], []
+    silent = jnp.asarray([-1.0, 0.0, 0.0], dt)
+    none = lambda x: (skills.BodyCmd.make(ph.NONE, 0.0, 0.0, False, dtype=dt), jnp.zeros((skills.INTENT_WIDTH,), dt), silent)
+    outs = []
     for b in used:
         fn = lambda x, b=b: _behaviour(skills, b, x[0], slot, *x[1])
         if b in DENSE_BEHAVIOURS:
-            c, m = fn((ctx, args))
+            c, m, said = fn((ctx, args))
         else:
-            c, m = sparse_cond(aid == b, fn, none, (ctx, args), dense=dense)
-        kinds.append(c.kind.astype(jnp.int32))
-        pows.append(c.power.astype(dt))
-        angs.append(c.angle.astype(dt))
-        oks.append(c.ok)
-        intents.append(m.astype(dt))
+            c, m, said = sparse_cond(aid == b, fn, none, (ctx, args), dense=dense)
+        outs.append((c.kind.astype(jnp.int32), c.power.astype(dt), c.angle.astype(dt), c.ok, m.astype(dt), said.astype(dt)))
     sel = jnp.argmax(jnp.asarray(used) == aid)
-    return jnp.stack(kinds)[sel], jnp.stack(pows)[sel], jnp.stack(angs)[sel], jnp.stack(oks)[sel], jnp.stack(intents)[sel]
+    return tuple(jnp.stack(z)[sel] for z in zip(*outs))
 
 
 def _any_commands(spec, world, params, layout, ctx, slots, action, dense=False):
@@ -449,16 +449,24 @@ def _any_commands(spec, world, params, layout, ctx, slots, action, dense=False):
         target = denormalise_target(jnp.clip(q[:2], -1.0, 1.0), layout.side[i])
         match = lambda same: (unum == jnp.round(q[0]).astype(jnp.int32)) & ((side == layout.side[i]) == same) & (jnp.arange(P) != i) & world.enabled
         mate, opp = match(True), match(False)
-        hk, hp, ha, hok, hint = _dispatch(skills, ctx, i, behaviours, a, (jnp.argmax(mate), jnp.argmax(opp), target, jnp.clip(q[2], 0.0, 3.0)), dense)
+        hk, hp, ha, hok, hint, hsaid = _dispatch(skills, ctx, i, behaviours, a, (jnp.argmax(mate), jnp.argmax(opp), target, jnp.clip(q[2], 0.0, 3.0)), dense)
         # PASS / MARK_PLAYER naming no such player: no command, failure (HFO's agent finds nobody)
         unknown = ((a == PASS) & ~jnp.any(mate)) | ((a == MARK_PLAYER) & ~jnp.any(opp))
         hk, hok = jnp.where(unknown, ph.NONE, hk), hok & ~unknown
         is_low = a <= KICK
+        hsaid = jnp.where(unknown, hsaid.at[0].set(-1.0), hsaid)
         outs.append(
-            (jnp.where(is_low, lk, hk), jnp.where(is_low, lp, hp), jnp.where(is_low, la, ha), jnp.where(is_low, lok, hok), jnp.where(is_low, 0.0, hint))
+            (
+                jnp.where(is_low, lk, hk),
+                jnp.where(is_low, lp, hp),
+                jnp.where(is_low, la, ha),
+                jnp.where(is_low, lok, hok),
+                jnp.where(is_low, 0.0, hint),
+                jnp.where(is_low, hsaid.at[0].set(-1.0), hsaid),
+            )
         )
-    kind, power, angle, ok, intents = (jnp.stack(z) for z in zip(*outs))
-    return _scatter(world, P, slots, kind, power, angle), ok, intents
+    kind, power, angle, ok, intents, said = (jnp.stack(z) for z in zip(*outs))
+    return _scatter(world, P, slots, kind, power, angle), ok, intents, said
 
 
 def _scatter(world, P, slots, kind, power, angle):
@@ -496,15 +504,24 @@ _BEHAVIOURS = {
 
 
 def _behaviour(skills, b, ctx, i, mate, opp, target, speed):
-    """(skills.BodyCmd, new intent row) of the behaviour with HFO action id ``b`` for player ``i``."""
+    """(skills.BodyCmd, new intent row, pass message) of the behaviour with HFO action id ``b`` for
+    player ``i``. PASS announces its receive point pushed 1 m further along the pass, as HFO's
+    ``Force_Pass`` does, whenever its kick is issued."""
     if b not in _BEHAVIOURS:
         raise ValueError(f"action {ACTION_STRINGS[b]} is not available as a behaviour")
     name, extra = _BEHAVIOURS[b]
     intent = ctx.memory[i, INTENT_COLUMNS]
+    dt = ctx.world.pos.dtype
+    silent = jnp.asarray([-1.0, 0.0, 0.0], dt)
     if b in _WITH_INTENT:
-        return getattr(skills, name)(ctx, i, intent)
+        return (*getattr(skills, name)(ctx, i, intent), silent)
+    if b == PASS:
+        c, pt = skills.pass_to_info(ctx, i, mate)
+        said_pt = pt + safe_unit(pt - ctx.world.pos[i])
+        kicks = c.ok & (c.kind == ph.KICK)
+        return c, jnp.zeros_like(intent), jnp.concatenate([jnp.where(kicks, mate, -1).astype(dt)[None], said_pt.astype(dt)])
     given = {"mate": mate, "opp": opp, "target": target, "speed": speed}
-    return getattr(skills, name)(ctx, i, *(given[a] for a in extra)), jnp.zeros_like(intent)
+    return getattr(skills, name)(ctx, i, *(given[a] for a in extra)), jnp.zeros_like(intent), silent
 
 
 def action_mask(spec: ActionSpec, world, layout, physics=None):

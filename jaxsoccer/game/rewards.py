@@ -16,7 +16,8 @@ Sets (``EnvConfig.reward``):
 * ``hausknecht``: Hausknecht & Stone's DDPG shaping in metres: decrease of agent-ball distance +
   1 on the first kickable + 3 x decrease of ball-goal distance + 5 on GOAL.
 * ``seed004``: +1000 GOAL, -1000 any other terminal status, -1 per non-terminal step.
-* ``seed002``: +1000 GOAL, -4 CAPTURED, -1 OUT_OF_BOUNDS, -1 OUT_OF_TIME, -0.001 per other step.
+* ``seed002``: +1000 for a GOAL the agent scored (seed 002's Table 1: "goal scored by agent";
+  a scripted teammate's goal pays 0), -4 CAPTURED, -1 OUT_OF_BOUNDS, -1 OUT_OF_TIME, -0.001 per other step.
 * ``seed001_defense``: the thesis' defender reward: -10 GOAL, +10 CAPTURED, +10 OUT_OF_BOUNDS,
   0 OUT_OF_TIME (the thesis drops Cyrus' 150-cycle term).
 """
@@ -87,23 +88,32 @@ def memory_from(world, agent_slots, sides, kickable_given=None, first_step=True,
         goal_prox=g["p_g"].astype(jnp.float32),
         ball_goal_prox=g["d_bg_prox"].astype(jnp.float32),
         kickable_given=jnp.zeros((A,), bool) if kickable_given is None else kickable_given,
+        kickable=g["kickable"],
         first_step=jnp.asarray(first_step),
     )
 
 
-def compute(name: str, mem: RewardMemory, new_world, status, agent_slots, sides, weights=None, physics=None):
+def compute(name: str, mem: RewardMemory, new_world, status, agent_slots, sides, weights=None, physics=None, scorer=None):
     """Reward terms for one step of reward set ``name``.
 
     ``mem`` describes the state before the step, ``new_world`` the state after it (before any
     reset), ``status`` the HFO status of the step, ``physics`` the PhysicsParams (HFO's kickable
-    test; default HFO's). Returns (terms dict of (A,) float32, memory
-    after the step)."""
+    test; default HFO's), ``scorer`` the slot credited with this step's goal (-1: none; None:
+    every agent counts as the scorer; only ``seed002`` reads it). Returns (terms dict of (A,)
+    float32, memory after the step).
+
+    The first-kickable bonus follows each source: ``hausknecht`` pays it on the first rise of
+    the kickable flag (Hausknecht's ``kickable_delta``), so a trial that starts with the ball
+    kickable pays it when the agent regains the ball; ``gym_soccer`` pays it at the first step
+    after the trial's first one at which the ball is kickable (gym-soccer's
+    ``got_kickable_reward``)."""
     _check(name)
     A = len(agent_slots)
     off = jnp.asarray([s > 0 for s in sides])
     g = _geometry(new_world, agent_slots, sides, physics)
-    new_mem = memory_from(new_world, agent_slots, sides, mem.kickable_given | g["kickable"], first_step=False, physics=physics)
-    first_kick = g["kickable"] & ~mem.kickable_given
+    on_kick = ~mem.first_step & g["kickable"] & ~mem.kickable_given
+    first_kick = on_kick & ~mem.kickable if name == "hausknecht" else on_kick
+    new_mem = memory_from(new_world, agent_slots, sides, mem.kickable_given | first_kick, first_step=False, physics=physics)
     goal = (status == GOAL).astype(jnp.float32)
     terms: Dict[str, jnp.ndarray] = {}
     z = jnp.zeros((A,), jnp.float32)
@@ -115,13 +125,13 @@ def compute(name: str, mem: RewardMemory, new_world, status, agent_slots, sides,
     elif name == "gym_soccer":
         on = ~mem.first_step
         terms["ball_proximity"] = jnp.where(on, g["p_b"] - mem.ball_prox, 0.0)
-        terms["first_kickable"] = jnp.where(on & first_kick, 1.0, 0.0)
+        terms["first_kickable"] = jnp.where(first_kick, 1.0, 0.0)
         terms["ball_to_goal"] = jnp.where(on, 0.6 * (mem.ball_goal_prox - g["d_bg_prox"]), 0.0)
         terms["goal"] = z + 5.0 * goal
     elif name == "hausknecht":
         on = ~mem.first_step
         terms["approach_ball"] = jnp.where(on, mem.ball_dist - g["d_ab"], 0.0)
-        terms["first_kickable"] = jnp.where(on & first_kick, 1.0, 0.0)
+        terms["first_kickable"] = jnp.where(first_kick, 1.0, 0.0)
         terms["ball_to_goal"] = jnp.where(on, 3.0 * (mem.ball_goal_dist - g["d_bg"]), 0.0)
         terms["goal"] = z + 5.0 * goal
     elif name == "seed004":
@@ -130,7 +140,10 @@ def compute(name: str, mem: RewardMemory, new_world, status, agent_slots, sides,
         terms["other_terminal"] = z + jnp.where(terminal & (status != GOAL), -1000.0, 0.0)
         terms["step"] = z + jnp.where(terminal, 0.0, -1.0)
     elif name == "seed002":
-        terms["outcome"] = _status_terms(status, None, {GOAL: 1000.0, CAPTURED_BY_DEFENSE: -4.0, OUT_OF_BOUNDS: -1.0, OUT_OF_TIME: -1.0}, A)
+        own = jnp.ones((A,), bool) if scorer is None else jnp.asarray(agent_slots, jnp.int32) == scorer
+        terms["outcome"] = (
+            z + jnp.where(own, 1000.0 * goal, 0.0) + _status_terms(status, None, {CAPTURED_BY_DEFENSE: -4.0, OUT_OF_BOUNDS: -1.0, OUT_OF_TIME: -1.0}, A)
+        )
         terms["step"] = z + jnp.where(status == IN_GAME, -0.001, 0.0)
     elif name == "seed001_defense":
         terms["outcome"] = _status_terms(status, None, {GOAL: -10.0, CAPTURED_BY_DEFENSE: 10.0, OUT_OF_BOUNDS: 10.0, OUT_OF_TIME: 0.0}, A)

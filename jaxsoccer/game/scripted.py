@@ -9,7 +9,9 @@ Entry point::
 plan (first ball speed, target x, y in world metres; speed 0 = none), released next cycle with one
 kick (spec 7.1 step 3, "continue the intention"; after the first kick of a three-kick plan this
 releases a kick early); column 3 agent2d's stamina recovery-mode flag; columns 4-7 the controlled
-agents' queued intentions (written by the env). ``key`` is split once: one ``jax.random.uniform`` draw per cycle for the whole
+agents' queued intentions (written by the env) and, in the rows of agent2d-style scripted
+players, the pass they heard (``behaviours.receiving``: the agents' PASS and agent2d's chain
+passes announce their receive point to the receiver, which runs to it for up to six cycles). ``key`` is split once: one ``jax.random.uniform`` draw per cycle for the whole
 team (the random styles).
 
 Styles (``EnvConfig.offense_team`` / ``defense_team``; a tuple or a comma-separated string gives one
@@ -24,12 +26,11 @@ style per scripted player of that team, in slot order, so teammate types can be 
   kick traps the ball). Goalie: section 7.3.
 * ``handcoded`` — spec 7.4. Offense: HFO's ``high_level_custom_agent`` rule (SHOOT when the goal
   is within 48.9 m and its opening exceeds 22.7 deg; PASS by its teammate rule; else DRIBBLE;
-  MOVE without the ball). Defense: our reading of ``hand_coded_defense_agent`` (see
-  :func:`handcoded_defender`) with the agent2d goalie.
+  MOVE without the ball). Defense: HFO's ``hand_coded_defense_agent.py`` branch by branch (see
+  :func:`handcoded_defender`) with the agent2d goalie (the script needs an NPC goalie).
 * ``random`` — the random high-level offense of 7.4 (kickable: SHOOT or DRIBBLE, p = 1/2; else
-  MOVE); for the defense a uniform choice among MOVE, REDUCE_ANGLE_TO_GOAL, GO_TO_BALL,
-  DEFEND_GOAL, NOOP, INTERCEPT each cycle (the goalie catches when it can, else MOVE, GO_TO_BALL,
-  DEFEND_GOAL or NOOP).
+  MOVE); for the defense HFO's ``do_random_defense_action`` (kickable: MOVE; else
+  REDUCE_ANGLE_TO_GOAL with p = 1/4, MOVE with 3/4), with the agent2d goalie.
 * ``passive`` — no command at all (stands still; useful for tests).
 
 Cost structure: the cheap per-player behaviours (MOVE, goalie, defenders) are vectorised over the
@@ -144,7 +145,9 @@ def agent2d_onball(ctx, i, side=1):
 
 
 def _agent2d_onball(ctx, i, side=1):
-    """(command, intent, shoots): :func:`agent2d_onball` and whether it takes a safe shot."""
+    """(command, intent, shoots, said): :func:`agent2d_onball`, whether it takes a safe shot, and
+    the pass message of a chain pass (receiver slot or -1, receive point x, y world; agent2d's
+    ``Bhv_PassKickFindReceiver::doSayPass``; said with the pass's first kick)."""
     fr = ctx.frame(i)
     plan = sk.shot_plan(ctx, i, side)
     shoot_now = plan.found & (plan.dist <= sk.NPC_SHOOT_DIST)
@@ -175,7 +178,10 @@ def _agent2d_onball(ctx, i, side=1):
     intent = jnp.where(
         ctx.frozen[i], zero, jnp.where(shoot_now, shot_intent, jnp.where(hard, zero, jnp.where(chain_ok, jnp.where(best == 0, pass_intent, zero), fb_intent)))
     )
-    return cmd, intent, shoot_now & ~ctx.frozen[i]
+    passes = ~ctx.frozen[i] & ~shoot_now & ~hard & chain_ok & (best == 0)
+    receiver = ps.receiver[kp // ps.point.shape[1]]
+    said = jnp.concatenate([jnp.where(passes, receiver, -1).astype(zero.dtype)[None], (ppt * fr.sign).astype(zero.dtype)])
+    return cmd, intent, shoot_now & ~ctx.frozen[i], said
 
 
 def handcoded_onball(ctx, i, side=1):
@@ -218,79 +224,92 @@ def random_onball(ctx, i, u, side=1):
     return sk.select(u < 0.5, shot, _hfo_dribble(ctx, i, side)), jnp.where(u < 0.5, s_int, 0.0)
 
 
-def _ds(ctx, a, b):
-    """The hand-coded defense agent's scaled distance in normalised units (own frame):
-    sqrt(dXn^2 + (68/52.5 dYn)^2)."""
-    xs = 2.0 / (57.75 + 5.25)
-    ys = 2.0 / (2 * 37.4)
-    dx = (a[..., 0] - b[..., 0]) * xs
-    dy = (a[..., 1] - b[..., 1]) * ys
-    return jnp.sqrt(dx * dx + (68.0 / 52.5 * dy) ** 2)
+def _feature_xy(ctx, i, pts):
+    """HFO's high-level position features (hfo.md 3: Xn, Yn, clipped) of own-frame points ``pts``
+    as player i's team sees them."""
+    lo = jnp.where(ctx.side[i] > 0, -0.1 * field.HALF_LENGTH, -1.1 * field.HALF_LENGTH)
+    xn = 2.0 * (jnp.clip(pts[..., 0], lo, lo + 1.2 * field.HALF_LENGTH) - lo) / (1.2 * field.HALF_LENGTH) - 1.0
+    yw = 1.1 * field.HALF_WIDTH
+    yn = jnp.clip(pts[..., 1], -yw, yw) / yw
+    return jnp.stack([xn, yn], -1)
+
+
+def _dn(a, b):
+    """hand_coded_defense_agent's scaled distance of feature points: sqrt(dx^2 + (68/52.5 dy)^2)."""
+    d = a - b
+    return jnp.sqrt(d[..., 0] ** 2 + (68.0 / 52.5 * d[..., 1]) ** 2)
 
 
 def handcoded_defender(ctx, i):
-    """Our reading of HFO's hand_coded_defense_agent (the spec gives only its outline, 7.4), own
-    frame, normalised units: MOVE (a tackle attempt) when an opponent holds the ball and we are
-    within TACKLE_DIST of it with the ball within LOW_KICK_DIST; INTERCEPT when the ball moves
-    towards our goal and we are the defender nearest to it; GO_TO_BALL when we are the defender
-    nearest to the ball and no opponent is nearer; REDUCE_ANGLE_TO_GOAL when an opponent is
-    nearer the ball than us; else MARK_PLAYER(the opponent nearest our goal other than the ball
-    holder) when some attacker is in the open area (Xn >= OPEN_AREA_X in the offense frame, i.e.
-    close to our goal), else REDUCE_ANGLE_TO_GOAL."""
+    """HFO's ``example/hand_coded_defense_agent.py`` (``do_defense_action``), branch by branch, on
+    the high-level features it reads (own frame, normalised, clipped; hfo.md 3). The script's
+    goal point is GOAL_POS = (0.9, 0) in those features, which for a defender is 2 m beyond the
+    halfway line, not the goal it defends, and its open area (Xn >= 0.747) is the 3 m before the
+    halfway line; we keep both as HFO runs them. Opponents are sorted by scaled distance to the
+    ball (the "ball opponent") and to GOAL_POS (the "goal opponent"); the previous ball position
+    is the current one less its velocity over the decay. The REORIENT branch for invalid (-2)
+    features never fires with full state and is left out."""
     fr = ctx.frame(i)
     dt = fr.pos.dtype
     w = ctx.world
-    P = ctx.num_players
-    idx = jnp.arange(P)
-    p, b = fr.pos[i], fr.ball_pos
-    goal = jnp.asarray([-sk.GOAL_X, 0.0], dt)
-    mates = (ctx.side == ctx.side[i]) & (idx != i) & w.enabled & ~ctx.goalie
+    feat = lambda pts: _feature_xy(ctx, i, pts)
+    a = feat(fr.pos[i])
+    b = feat(fr.ball_pos)
+    old_b = feat(fr.ball_pos - fr.ball_vel / ctx.pp.ball_decay)
+    goal = jnp.asarray([0.9, 0.0], dt)
+    opp_xy = feat(fr.pos)
     opps = (ctx.side != ctx.side[i]) & w.enabled
-    prev_b = b - fr.ball_vel / ctx.pp.ball_decay
-    toward = _ds(ctx, b, goal) < jnp.minimum(HC_KICK_DIST, _ds(ctx, prev_b, goal)) - 1e-4
-    my_d = _ds(ctx, p, b)
-    mate_d = jnp.min(jnp.where(mates, _ds(ctx, fr.pos, b), jnp.inf))
-    opp_d_all = jnp.where(opps, _ds(ctx, fr.pos, b), jnp.inf)
-    holder = jnp.argmin(opp_d_all)
-    held = opps[holder] & ctx.srv_kickable[holder]
-    nearest_def = my_d <= mate_d
-    tackleable = held & (_ds(ctx, p, fr.pos[holder]) < HC_TACKLE_DIST) & (my_d < HC_LOW_KICK_DIST) & (ctx.ball_dist[i] < 2.0)
-    opp_nearer = jnp.min(opp_d_all) < my_d
-    xn_off = 2.0 * (-fr.pos[:, 0] + 5.25) / 63.0 - 1.0  # Xn of the offense frame
-    open_area = opps & (idx != holder) & (xn_off >= HC_OPEN_AREA_X)
-    mark_t = jnp.argmin(jnp.where(opps & (idx != holder), safe_norm(fr.pos - goal), jnp.inf))
+    d_ball = jnp.where(opps, _dn(b, opp_xy), jnp.inf)
+    d_goal = jnp.where(opps, _dn(goal, opp_xy), jnp.inf)
+    ob = jnp.argmin(d_ball)  # the ball opponent (nearest the ball)
+    og = jnp.argmin(d_goal)  # the goal opponent (nearest GOAL_POS)
+    ob_d = d_ball[ob]
+    b_goal = _dn(b, goal)
+    toward = b_goal < jnp.minimum(HC_KICK_DIST, _dn(old_b, goal))
+    nearer_goal = b_goal < jnp.minimum(HC_KICK_DIST, _dn(a, goal))
+    toward = toward & ~(ob_d < HC_LOW_KICK_DIST) & ~(d_goal[og] < b_goal)
+    tackleable = (_dn(a, opp_xy[ob]) < HC_TACKLE_DIST) & (ob_d < HC_LOW_KICK_DIST)
+    a_ball = _dn(a, b)
+    is_open = lambda j: opp_xy[j, 0] >= HC_OPEN_AREA_X
+
+    move = sk.move(ctx, i)
+    reduce = sk.reduce_angle_to_goal(ctx, i)
+    intercept = sk.intercept_behaviour(ctx, i)
+    to_ball = sk.go_to_ball(ctx, i)
+    mark = sk.mark_player(ctx, i, og)
+    chase = sk.first_of([(nearer_goal, reduce), (toward, intercept)], to_ball)
+
+    kickable_branch = sk.first_of([(tackleable, move), (nearer_goal, reduce), (toward, intercept)], to_ball)
+    both_open = is_open(ob) & is_open(og)
+    two_opps = sk.first_of(
+        [
+            (both_open & (ob_d < HC_LOW_KICK_DIST), mark),
+            (both_open & (a_ball < ob_d), chase),
+            (both_open, reduce),
+            (ob_d >= HC_KICK_DIST, sk.select(a_ball < ob_d, chase, reduce)),
+            (tackleable & ~is_open(ob), move),
+            (ob_d < HC_LOW_KICK_DIST, mark),
+        ],
+        reduce,
+    )
+    open_one = sk.first_of([(ob_d < HC_KICK_DIST, reduce), (a_ball < HC_KICK_DIST, chase), (tackleable, move)], reduce)
+    closed_one = sk.first_of([(ob_d >= jnp.maximum(HC_KICK_DIST, a_ball), chase), (ob_d >= HC_KICK_DIST, reduce), (tackleable, move)], reduce)
+    one_opp = sk.select(is_open(ob), open_one, closed_one)
+    no_opp = sk.first_of([(toward & nearer_goal, reduce), (toward, intercept)], move)
     return sk.first_of(
         [
-            (ctx.kickable[i], trap(ctx, i)),
-            (tackleable, sk.move(ctx, i)),
-            (toward & nearest_def, sk.intercept_behaviour(ctx, i)),
-            (nearest_def & ~opp_nearer, sk.go_to_ball(ctx, i)),
-            (opp_nearer & nearest_def, sk.reduce_angle_to_goal(ctx, i)),
-            (jnp.any(open_area), sk.mark_player(ctx, i, mark_t)),
+            (~jnp.any(opps), no_opp),
+            (ctx.kickable[i], kickable_branch),
+            (og != ob, two_opps),
         ],
-        sk.reduce_angle_to_goal(ctx, i),
+        one_opp,
     )
 
 
 def random_defender(ctx, i, u):
-    """Uniform choice among MOVE, REDUCE_ANGLE_TO_GOAL, GO_TO_BALL, DEFEND_GOAL, NOOP, INTERCEPT
-    (goalie: CATCH when the ball is catchable, else MOVE, GO_TO_BALL, DEFEND_GOAL, NOOP)."""
-    k = jnp.floor(u * 6.0).astype(jnp.int32)
-    kg = jnp.floor(u * 4.0).astype(jnp.int32)
-    field_opts = [
-        sk.move(ctx, i),
-        sk.reduce_angle_to_goal(ctx, i),
-        sk.go_to_ball(ctx, i),
-        sk.defend_goal(ctx, i),
-        sk.noop(ctx, i),
-        sk.intercept_behaviour(ctx, i),
-    ]
-    f = sk.first_of([(k == j, c) for j, c in enumerate(field_opts[:-1])], field_opts[-1])
-    g_opts = [field_opts[0], field_opts[2], field_opts[3]]
-    g = sk.first_of([(kg == j, c) for j, c in enumerate(g_opts)], field_opts[4])
-    catchable = ctx.ball_dist[i] < sk.catch_reach(ctx.pp)
-    g = sk.select(catchable & (ctx.world.catch_ban[i] == 0), sk.catch(ctx, i), g)
-    return sk.select(ctx.goalie[i], g, f)
+    """HFO's ``do_random_defense_action`` (``hand_coded_defense_agent.py``): MOVE when the ball is
+    kickable, else REDUCE_ANGLE_TO_GOAL with probability 1/4 and MOVE with 3/4."""
+    return sk.select(~ctx.kickable[i] & (u < 0.25), sk.reduce_angle_to_goal(ctx, i), sk.move(ctx, i))
 
 
 # ------------------------------------------------------------------------------------ entry point
@@ -336,11 +355,21 @@ def npc_commands(state, params, layout, offense_style="agent2d", defense_style="
         idx = jnp.asarray(np.array(slots, np.int32))
         return kind.at[idx].set(cmds.kind), power.at[idx].set(cmds.power), angle.at[idx].set(cmds.angle)
 
-    # off-ball offense: MOVE for every non-passive style
+    # off-ball offense: MOVE for every non-passive style; agent2d's players first receive a pass
+    # they heard (behaviours.receiving)
     movers = [s for s in off_npc if off_st[s] != "passive"]
+    recv_rows = []
     if movers:
         c = _vmap_cmd(lambda i: sk.move(ctx, i), movers)
         kind, power, angle = put(movers, c, kind, power, angle)
+    receivers = [s for s in movers if off_st[s] == "agent2d"]
+    if receivers:
+        ridx = jnp.asarray(np.array(receivers, np.int32))
+        rc, ractive, rrows = jax.vmap(lambda i: sk.receive_pass(ctx, i, ctx.memory[i, sk.RECEIVE_COLUMNS]))(ridx)
+        kind = kind.at[ridx].set(jnp.where(ractive, rc.kind, kind[ridx]))
+        power = power.at[ridx].set(jnp.where(ractive, rc.power, power[ridx]))
+        angle = angle.at[ridx].set(jnp.where(ractive, rc.angle, angle[ridx]))
+        recv_rows = [(ridx, rrows)]
     # the offense player on the ball (one per game)
     onb_styles = sorted({off_st[s] for s in movers})
     if onb_styles:
@@ -353,21 +382,23 @@ def npc_commands(state, params, layout, offense_style="agent2d", defense_style="
         def onball(x):
             c, i_s, uu = x
             no_shot = jnp.asarray(False)
+            silent = jnp.asarray([-1.0, 0.0, 0.0], dt)
             by_style = {
                 "agent2d": lambda: _agent2d_onball(c, i_s, 1),
-                "handcoded": lambda: handcoded_onball(c, i_s, 1) + (no_shot,),
-                "random": lambda: random_onball(c, i_s, uu[i_s], 1) + (no_shot,),
+                "handcoded": lambda: handcoded_onball(c, i_s, 1) + (no_shot, silent),
+                "random": lambda: random_onball(c, i_s, uu[i_s], 1) + (no_shot, silent),
             }
             outs = [by_style[st]() for st in onb_styles]
             if len(outs) == 1:
-                oc, intent, safe_shot = outs[0]
+                oc, intent, safe_shot, said = outs[0]
             else:
                 sid = jnp.asarray(sid_np)[i_s]
-                oc = sk.first_of([(sid == j, cc) for j, (cc, _, _) in enumerate(outs[:-1])], outs[-1][0])
-                intent, safe_shot = outs[-1][1], outs[-1][2]
+                oc = sk.first_of([(sid == j, o[0]) for j, o in enumerate(outs[:-1])], outs[-1][0])
+                intent, safe_shot, said = outs[-1][1:]
                 for j in range(len(outs) - 2, -1, -1):
                     intent = jnp.where(sid == j, outs[j][1], intent)
                     safe_shot = jnp.where(sid == j, outs[j][2], safe_shot)
+                    said = jnp.where(sid == j, outs[j][3], said)
             # a pending second kick (spec 7.1 step 3: continue the intention) wins over re-planning,
             # but not over a safe shot: agent2d's preprocess checks the shot before the intention
             pend_speed = c.memory[i_s, 0]
@@ -375,7 +406,8 @@ def npc_commands(state, params, layout, offense_style="agent2d", defense_style="
             cont = sk.smart_kick(c, i_s, c.memory[i_s, 1:3], pend_speed, 0.9 * pend_speed, 1)
             oc = sk.select(pending, cont, oc)
             intent = jnp.where(pending, 0.0, intent)
-            return oc, intent
+            said = jnp.where(pending, silent, said)
+            return oc, intent, said
 
         x = (ctx, i_star, u)
         shapes = jax.eval_shape(onball, x)
@@ -385,11 +417,12 @@ def npc_commands(state, params, layout, offense_style="agent2d", defense_style="
 
         # the on-ball planners (shot, passes, dribbles) run only in the games that have a scripted
         # offense player on the ball (sparse_cond: exact, cost proportional to those games)
-        oc, intent = sparse_cond(use, onball, idle, x, dense=dense)
+        oc, intent, said = sparse_cond(use, onball, idle, x, dense=dense)
         kind = jnp.where(use, kind.at[i_star].set(oc.kind), kind)
         power = jnp.where(use, power.at[i_star].set(oc.power), power)
         angle = jnp.where(use, angle.at[i_star].set(oc.angle), angle)
         new_intent = jnp.where(use, intent, 0.0)
+        said = jnp.where(use, said, said.at[0].set(-1.0))
     # defense
     groups = {}
     for s in def_npc:
@@ -400,7 +433,7 @@ def npc_commands(state, params, layout, offense_style="agent2d", defense_style="
         groups.setdefault((st, role), []).append(s)
     for (st, role), slots in groups.items():
         if role == "goalie":
-            fn = (lambda i: random_defender(ctx, i, u[i])) if st == "random" else (lambda i: goalie(ctx, i))
+            fn = lambda i: goalie(ctx, i)
         elif st == "agent2d":
             fn = lambda i: agent2d_defender(ctx, i)
         elif st == "handcoded":
@@ -417,7 +450,30 @@ def npc_commands(state, params, layout, offense_style="agent2d", defense_style="
     mem = jnp.zeros((P, sk.MEMORY_WIDTH), dt).at[:, 3].set(rec.astype(dt))
     if onb_styles:
         mem = mem.at[i_star, 0:3].set(new_intent.astype(dt))
+    for ridx, rrows in recv_rows:
+        mem = mem.at[ridx, sk.RECEIVE_COLUMNS].set(rrows.astype(dt))
+    if onb_styles:
+        mem = hear_passes(mem, said[None], layout, offense_style)
     return cmds, mem
+
+
+def hear_passes(memory, said, layout, offense_style="agent2d"):
+    """``memory`` with the pass messages ``said`` (K, 3) (receiver slot or -1, receive point x, y
+    world) written into their receivers' rows (behaviours.receiving), for the receivers that
+    listen: the scripted offense players of the agent2d style."""
+    off_npc = [s for s in layout.offense_slots if not layout.is_agent[s]]
+    styles = dict(zip(off_npc, _styles(offense_style, max(len(off_npc), 1), "offense")))
+    listens = np.array([styles.get(s) == "agent2d" for s in range(layout.num_players)], bool)
+    if not listens.any():
+        return memory
+    P = layout.num_players
+    for k in range(said.shape[0]):
+        r = said[k, 0].astype(jnp.int32)
+        rc = jnp.clip(r, 0, P - 1)
+        hear = (r >= 0) & jnp.asarray(listens)[rc]
+        row = sk.pass_message(r, said[k, 1:3], memory.dtype)
+        memory = jnp.where(hear, memory.at[rc, sk.RECEIVE_COLUMNS].set(row), memory)
+    return memory
 
 
 __all__ = [

@@ -48,6 +48,7 @@ class RewardMemory:
     goal_prox: jax.Array  # (A,) gym-soccer's goal proximity
     ball_goal_prox: jax.Array  # (A,) gym-soccer's ball-to-goal distance in proximity units
     kickable_given: jax.Array  # (A,) bool: the first-kickable bonus was paid this episode
+    kickable: jax.Array  # (A,) bool: HFO's kickable test at the previous step
     first_step: jax.Array  # () bool: no previous step in this episode yet
 
     @classmethod
@@ -60,6 +61,7 @@ class RewardMemory:
             goal_prox=z,
             ball_goal_prox=z,
             kickable_given=jnp.zeros((num_agents,), bool),
+            kickable=jnp.zeros((num_agents,), bool),
             first_step=jnp.asarray(True),
         )
 
