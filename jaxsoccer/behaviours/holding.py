@@ -11,6 +11,7 @@ import numpy as np
 from jaxsoccer.behaviours.context import cmd_none, first_of, own_state, team_sets
 from jaxsoccer.behaviours.kicking import kick_accel_cmd, kick_rate
 from jaxsoccer.behaviours.movement import turn_to_point
+from jaxsoccer.physics import per_player
 from jaxsoccer.sim import field
 from jaxsoccer.sim.vecmath import deg2rad, polar, safe_norm, vec_angle, wrap_angle
 
@@ -30,10 +31,14 @@ def _in_pitch(pts):
 
 
 def keep_point_score(ctx, i, pts, side=None):
-    """Body_HoldBall's score of keep points ``pts`` (..., 2, own frame): 100, minus 100 / 50 / 25
-    per opponent (within tackle distance + 2 m of the ball) whose next position is within half its
-    control area / its control area + 0.1 / the tackle distance - 0.2 of the point (control area:
-    the catchable area for a goalie in its penalty area, else the kickable area); then scaled down
+    """Body_HoldBall's ``evaluateKeepPoint`` of keep points ``pts`` (..., 2, own frame). From 100,
+    for every opponent within tackle distance + 2 m of the ball (not tackling), with its next
+    position q and its body direction: -100 / -50 / -25 when q is within half its control area /
+    its control area + 0.1 / the tackle distance - 0.2 of the point (control area: the catchable
+    area for a goalie with q and the point in its penalty area, else the kickable area); -20 / -10
+    when the point is within 0.8 x / 1 x the control area of its body line; -30 when its tackle
+    there would succeed with probability > 0.7; -20 when one dash in front of it would make the
+    point kickable, else -10 when one dash would bring it within tackle reach. Then scaled down
     for points far from the player's next position (more than kickable_area - 0.4) when the ball
     would move more than 1.6 kickable areas."""
     fr, p, v, _ = own_state(ctx, i)
@@ -47,8 +52,24 @@ def keep_point_score(ctx, i, pts, side=None):
     goalie_area = ctx.goalie[oi] & in_pa(opp_next)
     pt = pts[..., None, :]
     ctrl = jnp.where(goalie_area & in_pa(pt), pp.catchable_area_l, ctx.kick_area[oi])  # (..., O)
-    d = safe_norm(pt - opp_next)
+    rel = pt - opp_next
+    d = safe_norm(rel)
     pen = jnp.where(d < 0.5 * ctrl, 100.0, jnp.where(d < ctrl + 0.1, 50.0, jnp.where(d < pp.tackle_dist - 0.2, 25.0, 0.0)))
+    # the opponent's own frame (x along its body): body line, tackle and next-cycle reach
+    ob = fr.body[oi]
+    c, s_ = jnp.cos(ob), jnp.sin(ob)
+    x2 = rel[..., 0] * c + rel[..., 1] * s_
+    y2 = -rel[..., 0] * s_ + rel[..., 1] * c
+    line = jnp.abs(y2)
+    pen = pen + jnp.where(line < 0.8 * ctrl, 20.0, jnp.where(line < ctrl, 10.0, 0.0))
+    td = jnp.where(x2 > 0.0, pp.tackle_dist, pp.tackle_back_dist)
+    fail = (jnp.abs(x2) / jnp.maximum(td, 1e-5)) ** pp.tackle_exponent + (jnp.abs(y2) / pp.tackle_width) ** pp.tackle_exponent
+    pen = pen + jnp.where((td > 1e-5) & (fail < 0.3), 30.0, 0.0)
+    max_accel = pp.max_dash_power * per_player(pp.dash_power_rate, ctx.num_players, p.dtype)[oi] * per_player(pp.effort_max, ctx.num_players, p.dtype)[oi]
+    ahead = x2 > 0.0
+    next_kick = (jnp.abs(y2) < ctrl) & ahead & ((jnp.abs(x2) < max_accel) | (safe_norm(jnp.stack([x2 - max_accel, y2], -1)) < ctrl + 0.1))
+    next_tackle = (jnp.abs(y2) < 0.7 * pp.tackle_width) & ahead & (x2 - max_accel < pp.tackle_dist - 0.25)
+    pen = pen + jnp.where(next_kick, 20.0, jnp.where(next_tackle, 10.0, 0.0))
     score = KEEP_SCORE - jnp.sum(jnp.where(consider, pen, 0.0), -1)
     far_move = safe_norm(pts - fr.ball_pos) > 1.6 * ctx.kick_area[i]
     thr = ctx.kick_area[i] - 0.4
@@ -57,7 +78,10 @@ def keep_point_score(ctx, i, pts, side=None):
 
 
 def _keep_points(ctx, i):
-    """(points (K, 2), feasible (K,)): Body_HoldBall's candidates around the next position."""
+    """(points (K, 2), feasible (K,), kick rate there (K,)): Body_HoldBall's candidates around the
+    next position, 20 directions x the near / mid / far rings: reachable with one kick, stoppable
+    there, and (mid and far) safe from the noise of the kick (its kick_rand scaled by the power
+    and the current ball position and speed, as ``createKeepPoints`` does)."""
     fr, p, v, body = own_state(ctx, i)
     pp = ctx.pp
     dt = p.dtype
@@ -74,9 +98,16 @@ def _keep_points(ctx, i):
     dir_diff = jnp.abs(wrap_angle(A - body))
     rate_there = ctx.kpr[i] * (1.0 - 0.25 * dir_diff / jnp.pi - 0.25 * (R - ctx.psize[i] - pp.ball_size) / ctx.kmargin[i])
     can_stop = safe_norm(move) * pp.ball_decay < pp.maxpower * rate_there
-    noise = (safe_norm(v) * pp.player_rand + safe_norm(move) * pp.ball_rand + _per_player(ctx, pp.kick_rand, i)) * 0.95
+    rb = fr.ball_pos - p
+    cur_dir = jnp.abs(wrap_angle(vec_angle(rb) - body)) / jnp.pi
+    cur_dist = (safe_norm(rb) - ctx.psize[i] - pp.ball_size) / ctx.kmargin[i]
+    pos_rate = 0.5 + 0.25 * (cur_dir + cur_dist)
+    speed_rate = 0.5 + 0.5 * safe_norm(fr.ball_vel) / (pp.ball_speed_max * pp.ball_decay)
+    kick_power = safe_norm(accel) / jnp.maximum(rate, 1e-9)
+    kick_noise = _per_player(ctx, pp.kick_rand, i) * (kick_power / pp.maxpower) * (pos_rate + speed_rate)
+    noise = (safe_norm(v) * pp.player_rand + safe_norm(move) * pp.ball_rand + kick_noise) * 0.95
     quiet = (R == rad[0]) | (noise < ctx.kick_area[i] - R - 0.1)
-    return pts, _in_pitch(pts) & can_kick & can_stop & quiet
+    return pts, _in_pitch(pts) & can_kick & can_stop & quiet, rate_there
 
 
 def hold_ball(ctx, i, face_point_own=None, side=None):
@@ -100,8 +131,10 @@ def hold_ball(ctx, i, face_point_own=None, side=None):
     a_front = front - fr.ball_pos - fr.ball_vel
     front_ok = _in_pitch(front) & (safe_norm(a_front) <= pp.maxpower * rate) & (keep_point_score(ctx, i, front[None], side)[0] >= KEEP_SCORE)
     # 3. the best keep point around the body
-    pts, feasible = _keep_points(ctx, i)
-    score = jnp.where(feasible, keep_point_score(ctx, i, pts, side), -jnp.inf)
+    pts, feasible, rate_there = _keep_points(ctx, i)
+    raw = keep_point_score(ctx, i, pts, side)
+    # evaluateKeepPoints' tie-break: safe points by their kick rate, the others by the ball's move
+    score = jnp.where(feasible, raw + jnp.where(raw < KEEP_SCORE, safe_norm(pts - fr.ball_pos), 1000.0 * rate_there), -jnp.inf)
     k = jnp.argmax(score)
     a_keep = pts[k] - fr.ball_pos - fr.ball_vel
     # 4. stop the ball
