@@ -38,6 +38,7 @@ import jax.numpy as jnp
 from jax.experimental import checkify
 
 from jaxsoccer import physics as ph
+from jaxsoccer.behaviours import SkillContext
 from jaxsoccer.game import actions as act
 from jaxsoccer.game import features, referee, rewards, spaces
 from jaxsoccer.game import scripted as npc
@@ -157,7 +158,9 @@ class SoccerEnv:
             )
         k_npc, k_act, k_phys = jax.random.split(key, 3)
         lay = self.layout
-        cmd_a, ok, intents, said = act.agent_commands(self.action_spec, state, action, params, lay, k_act, dense=self.cfg.differentiable)
+        # the skill context (intercept table, team frames) once per cycle, for agents and NPCs
+        ctx = SkillContext.create(state.world, params, lay, state.npc_memory)
+        cmd_a, ok, intents, said = act.agent_commands(self.action_spec, state, action, params, lay, k_act, dense=self.cfg.differentiable, ctx=ctx)
         if self.num_agents:  # a malformed action: no command this cycle (see actions.sanitise)
             dropped = jnp.zeros((lay.num_players,), bool).at[jnp.asarray(lay.agent_slots)].set(invalid)
             cmd_a = cmd_a.replace(kind=jnp.where(dropped, ph.NONE, cmd_a.kind))
@@ -165,7 +168,7 @@ class SoccerEnv:
             intents = jnp.where(invalid[:, None], 0.0, intents)
             said = jnp.where(invalid[:, None], said.at[:, 0].set(-1.0), said)
 
-        cmd_n, npc_mem = npc.npc_commands(state, params, lay, self.cfg.offense_team, self.cfg.defense_team, k_npc, dense=self.cfg.differentiable)
+        cmd_n, npc_mem = npc.npc_commands(state, params, lay, self.cfg.offense_team, self.cfg.defense_team, k_npc, dense=self.cfg.differentiable, ctx=ctx)
         is_agent = jnp.asarray(lay.is_agent)
         cmd = jax.tree.map(lambda a, n: jnp.where(is_agent, a, n), cmd_a, cmd_n)
         if self.cfg.rng == "fast":

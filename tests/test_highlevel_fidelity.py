@@ -152,3 +152,28 @@ def test_agent_pass_is_heard_and_received_by_the_scripted_mate():
             break
     assert seen[0] == sk.RECEIVE_STEPS, seen
     assert got, f"the mate never reached the pass (receive rows {seen})"
+
+
+@pytest.mark.parametrize("aid", [act.SHOOT, act.PASS, act.DRIBBLE, act.KICK_TO])
+def test_ball_actions_without_the_ball_skip_the_planner_and_give_its_result(aid):
+    """The ball-needing behaviours are gated before their planners (issue 17): without the ball
+    their cheap result must be exactly what the full behaviour returns (command, success flag,
+    queued intention, pass message), whatever the queued intention and collisions."""
+    env, params = jaxsoccer.make("2v1", actions="any", action_mask=False)
+    lay = env.layout
+    agent = lay.agent_slots[0]
+    mate = [s for s in lay.offense_slots if s != agent][0]
+    _, state = env.reset(jax.random.PRNGKey(0), params)
+    pos = np.zeros((lay.num_players, 2), np.float32)
+    pos[agent], pos[mate], pos[lay.goalie_slot] = (20.0, 0.0), (30.0, 5.0), (50.0, 0.0)
+    w = ph.place(state.world, jnp.asarray(pos), ball_pos=jnp.asarray([23.0, 1.0]), ball_vel=jnp.asarray([0.3, 0.0]))
+    w = w.replace(coll_ball=w.coll_ball.at[agent].set(True))
+    mem = state.npc_memory.at[agent, act.INTENT_COLUMNS].set(jnp.asarray([1.0, 2.0, 24.0, 1.0]))
+    ctx = sk.SkillContext.create(w, params, lay, mem)
+    assert not bool(ctx.kickable[agent])
+    args = (jnp.int32(mate), jnp.int32(lay.goalie_slot), jnp.asarray([40.0, 0.0]), jnp.float32(2.0))
+    full = act._behaviour(sk, aid, ctx, agent, *args)
+    cheap = act._no_ball(sk, aid, ctx, agent)
+    assert not bool(act._can_play(sk, aid, ctx, agent, args[0]))
+    for f, c in zip(jax.tree.leaves(full), jax.tree.leaves(cheap)):
+        np.testing.assert_array_equal(np.asarray(f), np.asarray(c))

@@ -71,6 +71,7 @@ from jaxsoccer.behaviours.agent_dribble import (  # noqa: F401
     INTENT_WIDTH,
     continue_dribble,
     dribble_agent,
+    dribble_without_ball,
     reorient_agent,
 )
 from jaxsoccer.behaviours.context import (  # noqa: F401
@@ -206,6 +207,7 @@ from jaxsoccer.behaviours.passing import (  # noqa: F401
     pass_candidates,
     pass_to,
     pass_to_info,
+    valid_receiver,
 )
 from jaxsoccer.behaviours.receiving import (  # noqa: F401
     HEARD,

@@ -127,16 +127,22 @@ def dribble_agent(ctx, i, intent, side=None):
     with_ball = first_of([(to_forward, forward), (go, kick)], hold_ball(ctx, i, None, side))
     queued = jnp.concatenate([jnp.stack([ds.turns[k], ds.dashes[k]]), ds.end[k] * fr.sign])
     ball_intent = jnp.where(go & ~to_forward, queued, _no_intent(dt))
+    cont, cont_intent = dribble_without_ball(ctx, i, intent, side)
+    use = ctx.kickable[i] & ~ctx.frozen[i]
+    return select(use, with_ok(with_ball, True), cont), jnp.where(use, ball_intent, cont_intent)
+
+
+def dribble_without_ball(ctx, i, intent, side=None):
+    """(command, new intent) of :func:`dribble_agent` when player i cannot kick the ball or is
+    frozen (the cheap part: no planner): frozen -> nothing (ok True); else the queued intention
+    continues, if any."""
+    dt = ctx.world.pos.dtype
     cont, cont_intent = continue_dribble(ctx, i, intent, side)
-    frozen, kickable = ctx.frozen[i], ctx.kickable[i]
-    out = first_of([(frozen, cmd_none(True, dt)), (kickable, with_ok(with_ball, True))], cont)
-    new = jnp.where(frozen, _no_intent(dt), jnp.where(kickable, ball_intent, cont_intent))
-    return out, new
+    frozen = ctx.frozen[i]
+    return select(frozen, cmd_none(True, dt), cont), jnp.where(frozen, _no_intent(dt), cont_intent)
 
 
 def reorient_agent(ctx, i, intent, side=None):
     """(command, new intent) of REORIENT with full state: frozen -> nothing (ok True); else the
     queued intention continues (``doIntention``), if any."""
-    cont, new = continue_dribble(ctx, i, intent, side)
-    frozen = ctx.frozen[i]
-    return select(frozen, cmd_none(True, cont.power.dtype), cont), jnp.where(frozen, _no_intent(cont.power.dtype), new)
+    return dribble_without_ball(ctx, i, intent, side)

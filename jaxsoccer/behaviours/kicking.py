@@ -131,13 +131,10 @@ def smart_kick_info(ctx, i, target_world, speed, speed_thr, max_kicks=3):
     # two kicks: to state j, release from there
     w1 = c1 - b
     a1 = w1 - vb
-    ok1 = (safe_norm(a1) <= amax0) & (safe_norm(w1) <= smax) & _clear_of_body(b, c1, 0.5 * (p + p1), body_r)
-    s_2, pw_2 = release(w1 * bd, c1, rate_s, amax_s)
-    # three kicks: to state j, then state k, release from k
-    w2 = c2[None, :, :] - c1[:, None, :]  # (S, S, 2)
-    a2 = w2 - (w1 * bd)[:, None, :]
-    ok2 = ok1[:, None] & (safe_norm(a2) <= amax_s[:, None]) & (safe_norm(w2) <= smax) & _clear_of_body(c1[:, None, :], c2[None, :, :], 0.5 * (p1 + p2), body_r)
-    s_3, pw_3 = release(w2 * bd, c2[None, :, :], rate_s[None, :], amax_s[None, :])
+    # a Python int max_kicks leaves out the sequences it excludes (same result, less work)
+    static_max = max_kicks if isinstance(max_kicks, int) else 3
+    neg = lambda shape: jnp.full(shape, -jnp.inf, dt)
+    S = N_STATES
 
     def score(s, power, n_kicks, threat):
         short = jnp.maximum(speed - s, 0.0)
@@ -147,11 +144,27 @@ def smart_kick_info(ctx, i, target_world, speed, speed_thr, max_kicks=3):
             out = out - (50.0 if n_kicks == 2 else 200.0) - jnp.where(power > 94.0, 75.0, jnp.where(power > 90.0, 25.0, 0.0))
         return out
 
-    th1 = _opponent_penalty(ctx, i, c1, 1.0)
-    th2 = _opponent_penalty(ctx, i, c2, 2.0)
     sc1 = score(s_1, pw_1, 1, 0.0)
-    sc2 = jnp.where(ok1 & (max_kicks >= 2), score(s_2, pw_2, 2, th1), -jnp.inf)
-    sc3 = jnp.where(ok2 & (max_kicks >= 3), score(s_3, pw_3, 3, th1[:, None] + th2[None, :]), -jnp.inf)
+    s_2, s_3 = jnp.zeros((S,), dt), jnp.zeros((S, S), dt)
+    sc2, sc3 = neg((S,)), neg((S, S))
+    if static_max >= 2:
+        ok1 = (safe_norm(a1) <= amax0) & (safe_norm(w1) <= smax) & _clear_of_body(b, c1, 0.5 * (p + p1), body_r)
+        s_2, pw_2 = release(w1 * bd, c1, rate_s, amax_s)
+        th1 = _opponent_penalty(ctx, i, c1, 1.0)
+        sc2 = jnp.where(ok1 & (max_kicks >= 2), score(s_2, pw_2, 2, th1), -jnp.inf)
+    if static_max >= 3:
+        # three kicks: to state j, then state k, release from k
+        w2 = c2[None, :, :] - c1[:, None, :]  # (S, S, 2)
+        a2 = w2 - (w1 * bd)[:, None, :]
+        ok2 = (
+            ok1[:, None]
+            & (safe_norm(a2) <= amax_s[:, None])
+            & (safe_norm(w2) <= smax)
+            & _clear_of_body(c1[:, None, :], c2[None, :, :], 0.5 * (p1 + p2), body_r)
+        )
+        s_3, pw_3 = release(w2 * bd, c2[None, :, :], rate_s[None, :], amax_s[None, :])
+        th2 = _opponent_penalty(ctx, i, c2, 2.0)
+        sc3 = jnp.where(ok2 & (max_kicks >= 3), score(s_3, pw_3, 3, th1[:, None] + th2[None, :]), -jnp.inf)
     k2, k3 = jnp.argmax(sc2), jnp.argmax(sc3.reshape(-1))
     best = jnp.argmax(jnp.stack([sc1, sc2[k2], sc3.reshape(-1)[k3]]))
     j3 = k3 // N_STATES

@@ -125,6 +125,16 @@ def pass_to(ctx, i, mate, side=None):
     return pass_to_info(ctx, i, mate, side)[0]
 
 
+def valid_receiver(ctx, i, mate):
+    """Whether slot ``mate`` can receive PASS from player i: an enabled teammate other than i with
+    x > -10 in their frame."""
+    P = ctx.num_players
+    mate = jnp.asarray(mate, jnp.int32)
+    mc = jnp.clip(mate, 0, P - 1)
+    x = ctx.frame(i).pos[mc, 0]
+    return (mate >= 0) & (mate < P) & (mate != i) & (ctx.side[mc] == ctx.side[i]) & ctx.world.enabled[mc] & (x > -10.0)
+
+
 def pass_to_info(ctx, i, mate, side=None):
     """(:func:`pass_to`'s command, its receive point in world metres)."""
     fr = ctx.frame(i)
@@ -140,8 +150,6 @@ def pass_to_info(ctx, i, mate, side=None):
     pt = jnp.where(have, ps.point[r, c], fq)
     v0 = jnp.where(have, ps.speed[r, c], fv)
     cmd = smart_kick(ctx, i, pt * fr.sign, v0, 0.96 * v0, 3)
-    P = ctx.num_players
-    mc = jnp.clip(mate, 0, P - 1)
-    valid_mate = (mate >= 0) & (mate < P) & (mate != i) & (ctx.side[mc] == ctx.side[i]) & ctx.world.enabled[mc] & (fr.pos[mc, 0] > -10.0)
+    valid_mate = valid_receiver(ctx, i, mate)
     cmd = select(valid_mate, cmd, cmd_none(False, pt.dtype))
     return with_ok(cmd, (cmd.ok & valid_mate) | ctx.world.coll_ball[i]), pt * fr.sign

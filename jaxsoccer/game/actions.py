@@ -340,9 +340,12 @@ def _rank_slots(world, layout, i, teammates: bool):
 # Behaviours cheap enough to compute densely for every game; the others run through sparse_cond
 # (only for the games whose agent chose them).
 DENSE_BEHAVIOURS = (NOOP, REORIENT, GO_TO_BALL, CATCH, MOVE_TO)
+# the behaviours that need the ball: their planners run only where the player can kick it (and,
+# for PASS, names a valid receiver); elsewhere their exact no-ball result is cheap (_no_ball)
+NEEDS_BALL = (SHOOT, PASS, KICK_TO, DRIBBLE)
 
 
-def agent_commands(spec: ActionSpec, state, action, params, layout, key, *, dense: bool = False):
+def agent_commands(spec: ActionSpec, state, action, params, layout, key, *, dense: bool = False, ctx=None):
     """Commands for the controlled players: (physics.Commands over all P slots with NONE for the
     others, ok (A,) = the success value of each agent's behaviour, HFO's last-action flag,
     intents (A, 4) = each agent's queued intention after this cycle, for its memory row,
@@ -350,7 +353,9 @@ def agent_commands(spec: ActionSpec, state, action, params, layout, key, *, dens
     in world metres: HFO's ``Force_Pass`` announces its pass to the receiver).
 
     ``dense=True`` computes every behaviour of the table for every game (differentiable mode);
-    otherwise the planners run only for the games whose agent chose them (``sparse_cond``)."""
+    otherwise the planners run only for the games whose agent chose them (``sparse_cond``).
+    ``ctx``: the cycle's SkillContext when the caller has built it (the env shares one with the
+    scripted players); None builds it from ``state``."""
 
     world = state.world
     A = spec.num_agents
@@ -373,7 +378,7 @@ def agent_commands(spec: ActionSpec, state, action, params, layout, key, *, dens
         q = jnp.zeros((A, 6), world.pos.dtype).at[:, 0].set(100.0 * a[:, 0]).at[:, 1].set(180.0 * a[:, 1])
         kind, power, angle, ok = jax.vmap(lambda i, q: low_level_command(world, params, i, jnp.int32(0), q))(slots, q)
         return _scatter(world, P, slots, kind, power, angle), ok, no_intents, silent
-    ctx = skills.SkillContext.create(world, params, layout, state.npc_memory)
+    ctx = skills.SkillContext.create(world, params, layout, state.npc_memory) if ctx is None else ctx
     if spec.mode == "any":
         return _any_commands(spec, world, params, layout, ctx, slots, action, dense)
     if spec.mode == "high_level":
@@ -415,18 +420,45 @@ def _dispatch(skills, ctx, slot, used, aid, args, dense):
     REORIENT continued or queued one), ``said`` its pass message (receiver -1: none)."""
 
     dt = ctx.world.pos.dtype
-    silent = jnp.asarray([-1.0, 0.0, 0.0], dt)
-    none = lambda x: (skills.BodyCmd.make(ph.NONE, 0.0, 0.0, False, dtype=dt), jnp.zeros((skills.INTENT_WIDTH,), dt), silent)
+    # (the branches run under custom_vmap: they build their constants inside, never close over arrays)
+    none = lambda x: (skills.BodyCmd.make(ph.NONE, 0.0, 0.0, False, dtype=dt), jnp.zeros((skills.INTENT_WIDTH,), dt), jnp.asarray([-1.0, 0.0, 0.0], dt))
     outs = []
     for b in used:
         fn = lambda x, b=b: _behaviour(skills, b, x[0], slot, *x[1])
         if b in DENSE_BEHAVIOURS:
             c, m, said = fn((ctx, args))
+        elif b in NEEDS_BALL:
+            gate = _can_play(skills, b, ctx, slot, args[0])
+            full = sparse_cond((aid == b) & gate, fn, none, (ctx, args), dense=dense)
+            c, m, said = jax.tree.map(lambda f, n: jnp.where(gate, f, n), full, _no_ball(skills, b, ctx, slot))
         else:
             c, m, said = sparse_cond(aid == b, fn, none, (ctx, args), dense=dense)
         outs.append((c.kind.astype(jnp.int32), c.power.astype(dt), c.angle.astype(dt), c.ok, m.astype(dt), said.astype(dt)))
     sel = jnp.argmax(jnp.asarray(used) == aid)
     return tuple(jnp.stack(z)[sel] for z in zip(*outs))
+
+
+def _can_play(skills, b, ctx, i, mate):
+    """Whether ball-needing behaviour ``b`` can do more than its no-ball result for player i."""
+    if b == PASS:
+        return ctx.kickable[i] & skills.valid_receiver(ctx, i, mate)
+    if b == DRIBBLE:
+        return ctx.kickable[i] & ~ctx.frozen[i]
+    return ctx.kickable[i]
+
+
+def _no_ball(skills, b, ctx, i):
+    """The exact result (command, intent, pass message) of ball-needing behaviour ``b`` where
+    :func:`_can_play` is False: DRIBBLE continues its queued intention; SHOOT / KICK_TO / PASS
+    send nothing (PASS is still a success after a collision with the ball, as HFO counts it)."""
+    dt = ctx.world.pos.dtype
+    silent = jnp.asarray([-1.0, 0.0, 0.0], dt)
+    intent = ctx.memory[i, INTENT_COLUMNS]
+    if b == DRIBBLE:
+        c, m = skills.dribble_without_ball(ctx, i, intent)
+        return c, m, silent
+    ok = ctx.world.coll_ball[i] if b == PASS else jnp.asarray(False)
+    return skills.cmd_none(ok, dt), jnp.zeros_like(intent), silent
 
 
 def _any_commands(spec, world, params, layout, ctx, slots, action, dense=False):
@@ -519,7 +551,8 @@ def _behaviour(skills, b, ctx, i, mate, opp, target, speed):
         c, pt = skills.pass_to_info(ctx, i, mate)
         said_pt = pt + safe_unit(pt - ctx.world.pos[i])
         kicks = c.ok & (c.kind == ph.KICK)
-        return c, jnp.zeros_like(intent), jnp.concatenate([jnp.where(kicks, mate, -1).astype(dt)[None], said_pt.astype(dt)])
+        said = jnp.concatenate([jnp.asarray(mate, dt)[None], said_pt.astype(dt)])
+        return c, jnp.zeros_like(intent), jnp.where(kicks, said, silent)
     given = {"mate": mate, "opp": opp, "target": target, "speed": speed}
     return getattr(skills, name)(ctx, i, *(given[a] for a in extra)), jnp.zeros_like(intent), silent
 

@@ -328,19 +328,20 @@ def onball_slot(ctx):
     return s, ctx.npc[s] & ctx.kickable[s]
 
 
-def npc_commands(state, params, layout, offense_style="agent2d", defense_style="agent2d", key=None, *, dense: bool = False):
+def npc_commands(state, params, layout, offense_style="agent2d", defense_style="agent2d", key=None, *, dense: bool = False, ctx=None):
     """Body commands of every scripted player for one cycle (see the module docstring).
 
     Returns (physics.Commands over all P slots, NONE for the controlled agents; new npc_memory
     (P, 8); the agents' rows get their intentions in the env). ``key``: a jax.random key (the random styles draw from it); None = all draws 0.5.
     ``dense=True`` computes the on-ball planners in every game instead of only where a scripted
-    player has the ball (same result; for reverse-mode autodiff through the step).
+    player has the ball (same result; for reverse-mode autodiff through the step). ``ctx``: the
+    cycle's SkillContext if the caller built it already (None: built from ``state``).
     """
 
     world = state.world
     dt = world.pos.dtype
     P = layout.num_players
-    ctx = sk.SkillContext.create(world, params, layout, state.npc_memory)
+    ctx = sk.SkillContext.create(world, params, layout, state.npc_memory) if ctx is None else ctx
     off_npc = [s for s in layout.offense_slots if not layout.is_agent[s]]
     def_npc = [s for s in layout.defense_slots if not layout.is_agent[s]]
     off_st = dict(zip(off_npc, _styles(offense_style, max(len(off_npc), 1), "offense")))

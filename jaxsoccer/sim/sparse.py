@@ -31,12 +31,14 @@ def _bcast(a, batched, B):
     return a if batched else jnp.broadcast_to(a, (B,) + jnp.shape(a))
 
 
-def sparse_cond(pred, fn, default_fn, x, *, chunk: int = DEFAULT_CHUNK, dense: bool = False):
+def sparse_cond(pred, fn, default_fn, x, *, chunk: int = None, dense: bool = False):
     """``fn(x) if pred else default_fn(x)``, computing ``fn`` only where ``pred`` under ``vmap``.
 
     ``fn`` and ``default_fn`` must return pytrees of the same structure, shapes and dtypes.
-    ``chunk`` (static) is the number of elements processed per loop iteration.
+    ``chunk`` (static) is the number of elements processed per loop iteration (default
+    ``DEFAULT_CHUNK``, read when the function is traced).
     """
+    chunk = DEFAULT_CHUNK if chunk is None else chunk
     if dense:
         return jax.lax.cond(pred, fn, default_fn, x)
 
