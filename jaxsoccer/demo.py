@@ -13,6 +13,7 @@ import jax
 import jax.numpy as jnp
 
 from jaxsoccer import physics as ph
+from jaxsoccer.util import compile_cache
 
 
 def main(argv=None):
@@ -20,6 +21,7 @@ def main(argv=None):
     ap.add_argument("--worlds", type=int, default=4096, help="batch size for the throughput figure (>= 1)")
     ap.add_argument("--cycles", type=int, default=200, help="cycles per throughput run (>= 1)")
     a = ap.parse_args(argv)
+    compile_cache.enable()  # JAX's persistent compilation cache (JAXSOCCER_COMPILATION_CACHE=0: off)
     if a.worlds < 1 or a.cycles < 1:
         ap.error(f"--worlds and --cycles must be >= 1 (got {a.worlds}, {a.cycles})")
     p = ph.PhysicsParams().deterministic()

@@ -25,7 +25,7 @@ import numpy as np
 from jaxsoccer.algos import common
 from jaxsoccer.algos import config as C
 from jaxsoccer.algos.loop import Trainer, make_train
-from jaxsoccer.util import checkpoint
+from jaxsoccer.util import checkpoint, compile_cache
 from jaxsoccer.util.memory import MEMORY_SHARE, machine_memory_bytes, tree_bytes
 from jaxsoccer.util.stats import wilson_interval
 
@@ -198,6 +198,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--seed", type=int, default=None, help="evaluation seed (default: the run's train.seed)")
     ap.add_argument("--output", default=None, help="report path (default: RUN/eval.json)")
     args = ap.parse_args(argv)
+    compile_cache.enable()  # JAX's persistent compilation cache (JAXSOCCER_COMPILATION_CACHE=0: off)
     try:
         if args.episodes is not None and args.episodes < 1:
             raise ValueError(f"--episodes must be >= 1, got {args.episodes}")

@@ -44,7 +44,7 @@ from tqdm import tqdm
 from jaxsoccer.algos import config as C
 from jaxsoccer.algos.loop import Trainer, make_train, static_key  # noqa: F401  (re-exported: jaxsoccer.train.make_train)
 from jaxsoccer.evaluate import evaluate_policy, seed_keys, summary_line, unfinished_warning, write_report, zeros_like_shapes
-from jaxsoccer.util import checkpoint
+from jaxsoccer.util import checkpoint, compile_cache
 from jaxsoccer.util.memory import MEMORY_SHARE, machine_memory_bytes, tree_bytes
 
 RUN_FILES = ("config.yaml", "metrics.csv", "checkpoints", "policy.msgpack", "policy.json", "eval.json", "learning_curve.png", "run.json", "tensorboard")
@@ -507,6 +507,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Optional[List[str]] = None) -> int:
     args = build_parser().parse_args(argv)
+    compile_cache.enable()  # JAX's persistent compilation cache (JAXSOCCER_COMPILATION_CACHE=0: off)
     sets = list(args.set)
     if args.seeds is not None:
         sets.append(f"train.seeds={args.seeds}")

@@ -36,6 +36,7 @@ from jaxsoccer.evaluate import load_run
 from jaxsoccer.game import spaces as js
 from jaxsoccer.game.state import GOAL, IN_GAME, STATUS_STRINGS
 from jaxsoccer.render import render_episode, render_state
+from jaxsoccer.util import compile_cache
 
 POLICIES = ("npc", "random")
 
@@ -196,6 +197,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         "--set", action="append", default=[], metavar="KEY=VALUE", help="--scenario: jaxsoccer.make override (repeatable), e.g. --set frames_per_trial=200"
     )
     args = ap.parse_args(argv)
+    compile_cache.enable()  # JAX's persistent compilation cache (JAXSOCCER_COMPILATION_CACHE=0: off)
     try:
         if os.path.splitext(args.out)[1].lower() not in (".gif", ".mp4"):
             raise ValueError(f"--out {args.out}: use a .gif or .mp4 file name")
