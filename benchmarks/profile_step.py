@@ -23,6 +23,7 @@ import jax.numpy as jnp
 import jaxsoccer
 from benchmarks.common import machine_info, time_compiled, write_json
 from jaxsoccer import physics as ph
+from jaxsoccer.behaviours import SkillContext
 from jaxsoccer.game import actions as act
 from jaxsoccer.game import referee, rewards
 from jaxsoccer.game import scripted as npc
@@ -66,11 +67,14 @@ def stages(env, params):
         k_step, k_reset = jax.random.split(key)
         return jax.random.split(k_step, 3), k_reset
 
-    def agents(state, action, key):
-        return act.agent_commands(env.action_spec, state, action, params, lay, key, dense=dense)
+    def context(state):
+        return SkillContext.create(state.world, params, lay, state.npc_memory)
 
-    def npcs(state, key):
-        return npc.npc_commands(state, params, lay, cfg.offense_team, cfg.defense_team, key, dense=dense)
+    def agents(state, action, key, ctx):
+        return act.agent_commands(env.action_spec, state, action, params, lay, key, dense=dense, ctx=ctx)
+
+    def npcs(state, key, ctx):
+        return npc.npc_commands(state, params, lay, cfg.offense_team, cfg.defense_team, key, dense=dense, ctx=ctx)
 
     def physics_fast(state, cmd, key):
         u = uniforms(key, (lay.num_players + 1, ph.N_DRAWS), state.world.pos.dtype)
@@ -89,10 +93,10 @@ def stages(env, params):
         return rewards.compute(cfg.reward, state.reward_mem, world, status, lay.agent_slots, sides)
 
     def obs(new):
-        return env.observe(new)
+        return env.observe(new, params)
 
     def info(new, status, o):
-        return env._info(new, status, o, {}, jnp.ones((env.num_agents,), bool))
+        return env._info(new, status, o, {}, jnp.ones((env.num_agents,), bool), params)
 
     def step_env(state, action, key):
         return env.step_env(key, state, action, params)
@@ -102,8 +106,9 @@ def stages(env, params):
 
     return {
         "keys": (keys, ("key",)),
-        "agent_commands": (agents, ("state", "action", "key")),
-        "npc_commands": (npcs, ("state", "key")),
+        "skill context (once per cycle)": (context, ("state",)),
+        "agent_commands (given the context)": (agents, ("state", "action", "key", "ctx")),
+        "npc_commands (given the context)": (npcs, ("state", "key", "ctx")),
         "physics (fast uniforms)": (physics_fast, ("state", "cmd", "key")),
         "physics (threefry)": (physics_threefry, ("state", "cmd", "key")),
         "physics (no noise)": (physics_nonoise, ("state", "cmd")),
@@ -121,13 +126,14 @@ def profile(scenario, B, reps, rng="fast"):
     state, action, key = _mid_game(env, params, B)
     table, is_agent = stages(env, params)
     v = lambda f: jax.jit(jax.vmap(f))
-    cmd_a, _, _ = v(table["agent_commands"][0])(state, action, key)
-    cmd_n, _ = v(table["npc_commands"][0])(state, key)
+    ctx = v(table["skill context (once per cycle)"][0])(state)
+    cmd_a = v(table["agent_commands (given the context)"][0])(state, action, key, ctx)[0]
+    cmd_n, _ = v(table["npc_commands (given the context)"][0])(state, key, ctx)
     cmd = jax.tree.map(lambda a, n: jnp.where(is_agent, a, n), cmd_a, cmd_n)
     world = v(table["physics (fast uniforms)"][0])(state, cmd, key)
     status, new = v(table["referee"][0])(state, world)
     obs = v(table["features"][0])(new)
-    inputs = dict(key=key, state=state, action=action, cmd=cmd, world=world, status=status, new=new, obs=obs)
+    inputs = dict(key=key, state=state, action=action, cmd=cmd, world=world, status=status, new=new, obs=obs, ctx=ctx)
     rows = []
     for name, (f, args) in table.items():
         t = time_compiled(v(f), *[inputs[a] for a in args], reps=reps)

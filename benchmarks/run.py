@@ -149,19 +149,23 @@ def summary(quick, mem):
         if not ev:
             continue
         lines += [
-            f"## Environment, {title} (scripted NPCs, random legal actions)",
+            f"## Environment, {title} (scripted NPCs; random legal or uniformly random actions)",
             "",
-            "| scenario | batch | devices | env-steps/s | x toy (same devices) | compile s |",
-            "|---|---|---|---|---|---|",
+            "| scenario | batch | devices | actions | steady-state env-steps/s | x toy (same devices) | fresh-spawn env-steps/s | compile s |",
+            "|---|---|---|---|---|---|---|---|",
         ]
         for r in ev["results"]:
             e = r["env_steps_per_s"]
+            st = r.get("steady_env_steps_per_s")
             ratio = ""
             if r["devices"] in toy:
-                ratio = f"{e['median'] / toy[r['devices']]:.3f}"
+                ratio = f"{(st or e)['median'] / toy[r['devices']]:.3f}"
             comp = f"{r['compile_s']:.1f}" if "compile_s" in r else ""
             rng = f" [{_fmt(e['min'])}-{_fmt(e['max'])}]" if "min" in e else ""
-            lines.append(f"| {r['scenario']} | {r['batch']} | {r['devices']} | {_fmt(e['median'])}{rng} | {ratio} | {comp} |")
+            steady = f"{_fmt(st['median'])} [{_fmt(st['min'])}-{_fmt(st['max'])}]" if st else ""
+            lines.append(
+                f"| {r['scenario']} | {r['batch']} | {r['devices']} | {r.get('actions', 'legal')} | {steady} | {ratio} | {_fmt(e['median'])}{rng} | {comp} |"
+            )
         lines.append("")
     npc = _load("npc.json")
     if npc and npc.get("step_cost"):
@@ -225,13 +229,17 @@ def summary(quick, mem):
         for r in ev["results"]:
             if r["devices"] == "python loop":
                 continue
-            best[r["scenario"]] = max(best.get(r["scenario"], 0), r["env_steps_per_s"]["median"])
+            fig = (r.get("steady_env_steps_per_s") or r["env_steps_per_s"])["median"]
+            key = (r["scenario"], r.get("actions", "legal"))
+            best[key] = max(best.get(key, 0), fig)
         for scen, target in (("1v1", 1_000_000), ("2v2", 300_000), ("4v5", 100_000)):
-            if scen in best:
-                lines.append(
-                    f"- {scen}: {_fmt(best[scen])} env-steps/s (target {_fmt(target)}; {best[scen] / target:.0%} of it)"
-                    + (f"; {best[scen] / toy_best:.1%} of the point-mass toy" if toy_best and scen == "1v1" else "")
-                )
+            for kind in ("legal", "uniform"):
+                if (scen, kind) in best:
+                    b = best[(scen, kind)]
+                    lines.append(
+                        f"- {scen}, {kind} actions (steady state where measured): {_fmt(b)} env-steps/s (target {_fmt(target)}; {b / target:.0%} of it)"
+                        + (f"; {b / toy_best:.1%} of the point-mass toy" if toy_best and scen == "1v1" else "")
+                    )
     if tr:
         by = {(r["variant"], r["seeds"]): r for r in tr["results"]}
         one, eight = by.get(("dqn", 1)), by.get(("dqn", 8))
@@ -271,9 +279,9 @@ def plot(quick):
     series = {}
     extra = None if quick else _load("env_1v1_batches.json")
     for r in (ev or {}).get("results", []) + (extra or {}).get("results", []):
-        if r["devices"] == "python loop":
+        if r["devices"] == "python loop" or r.get("actions", "legal") != "legal":
             continue
-        series.setdefault(f"env {r['scenario']} ({r['devices']})", []).append((r["batch"], r["env_steps_per_s"]["median"]))
+        series.setdefault(f"env {r['scenario']} ({r['devices']})", []).append((r["batch"], (r.get("steady_env_steps_per_s") or r["env_steps_per_s"])["median"]))
     for r in (ph or {}).get("results", []):
         if not r["noise"]:
             series.setdefault(f"physics {r['players']} players", []).append((r["batch"], r["world_steps_per_s"]["median"]))
