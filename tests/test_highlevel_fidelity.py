@@ -121,26 +121,33 @@ def test_tackle_v12_skips_backward_directions_and_prefers_the_goal(one_v_zero):
     assert abs(y) < 4.01, f"the tackle aims at y = {y:.1f} on the goal line"
 
 
-def test_agent_pass_is_heard_and_received_by_the_scripted_mate():
-    """HFO's Force_Pass announces the pass; the agent2d mate hears it the next cycle, runs to the
-    ball (doHeardPassReceive, then IntentionReceive for up to five cycles) and receives it."""
-    env, params = jaxsoccer.make("2v1", actions="any", action_mask=False, deterministic=True)
+def _two_v_one(agent_xy, mate_xy, ball, ball_vel=(0.0, 0.0), **make_kw):
+    """2v1 (the agent, an agent2d mate, the goalie at (50, 0)) with the players and the ball
+    placed, bodies along +x, players at rest: (env, params, agent slot, mate slot, state)."""
+    env, params = jaxsoccer.make("2v1", actions="any", action_mask=False, **make_kw)
     lay = env.layout
     agent = lay.agent_slots[0]
     mate = [s for s in lay.offense_slots if s != agent][0]
     _, state = env.reset(jax.random.PRNGKey(0), params)
     pos = np.zeros((lay.num_players, 2), np.float32)
-    pos[agent], pos[mate], pos[lay.goalie_slot] = (10.0, 0.0), (22.0, 8.0), (50.0, 0.0)
-    w = ph.place(state.world, jnp.asarray(pos), ball_pos=jnp.asarray([10.7, 0.0]), ball_vel=jnp.zeros(2))
+    pos[agent], pos[mate], pos[lay.goalie_slot] = agent_xy, mate_xy, (50.0, 0.0)
+    w = ph.place(state.world, jnp.asarray(pos), ball_pos=jnp.asarray(ball, jnp.float32), ball_vel=jnp.asarray(ball_vel, jnp.float32))
     w = w.replace(body=jnp.zeros_like(w.body), vel=jnp.zeros_like(w.vel))
-    state = state.replace(world=w, ball_prev=w.ball_pos)
+    return env, params, agent, mate, state.replace(world=w, ball_prev=w.ball_pos)
+
+
+def test_agent_pass_is_heard_and_received_by_the_scripted_mate():
+    """HFO's Force_Pass announces the pass; the agent2d mate hears it the next cycle, runs to the
+    ball (doHeardPassReceive, then IntentionReceive for up to five cycles) and receives it."""
+    env, params, agent, mate, state = _two_v_one((10.0, 0.0), (22.0, 8.0), (10.7, 0.0), deterministic=True)
+    lay = env.layout
     step = jax.jit(env.step_env)
     act_pass = (jnp.asarray([act.PASS], jnp.int32), jnp.asarray([[float(lay.unum[mate]), 0.0, 0.0]], jnp.float32))
     _, state, _, _, _, info = step(jax.random.PRNGKey(1), state, act_pass, params)
     assert bool(info["last_action_ok"][0]) and int(state.world.kicked[agent]) == 1
     row = np.asarray(state.npc_memory[mate, sk.RECEIVE_COLUMNS])
     assert row[0] == sk.HEARD, f"the mate did not hear the pass: {row}"
-    assert np.linalg.norm(row[1:3] - np.asarray(pos[mate])) < 14.0  # a direct, lead or through pass point (+1 m)
+    assert np.linalg.norm(row[1:3] - np.asarray([22.0, 8.0])) < 14.0  # a direct, lead or through pass point (+1 m)
     # the next cycles: the mate runs the receive behaviour (its row counts down) until it has the ball
     noop = (jnp.asarray([act.NOOP], jnp.int32), jnp.zeros((1, 3), jnp.float32))
     seen, got = [], False
@@ -159,15 +166,9 @@ def test_ball_actions_without_the_ball_skip_the_planner_and_give_its_result(aid)
     """The ball-needing behaviours are gated before their planners (issue 17): without the ball
     their cheap result must be exactly what the full behaviour returns (command, success flag,
     queued intention, pass message), whatever the queued intention and collisions."""
-    env, params = jaxsoccer.make("2v1", actions="any", action_mask=False)
+    env, params, agent, mate, state = _two_v_one((20.0, 0.0), (30.0, 5.0), (23.0, 1.0), (0.3, 0.0))
     lay = env.layout
-    agent = lay.agent_slots[0]
-    mate = [s for s in lay.offense_slots if s != agent][0]
-    _, state = env.reset(jax.random.PRNGKey(0), params)
-    pos = np.zeros((lay.num_players, 2), np.float32)
-    pos[agent], pos[mate], pos[lay.goalie_slot] = (20.0, 0.0), (30.0, 5.0), (50.0, 0.0)
-    w = ph.place(state.world, jnp.asarray(pos), ball_pos=jnp.asarray([23.0, 1.0]), ball_vel=jnp.asarray([0.3, 0.0]))
-    w = w.replace(coll_ball=w.coll_ball.at[agent].set(True))
+    w = state.world.replace(coll_ball=state.world.coll_ball.at[agent].set(True))
     mem = state.npc_memory.at[agent, act.INTENT_COLUMNS].set(jnp.asarray([1.0, 2.0, 24.0, 1.0]))
     ctx = sk.SkillContext.create(w, params, lay, mem)
     assert not bool(ctx.kickable[agent])

@@ -260,7 +260,9 @@ def test_move_returns_home():
     w = world(lay, pos, [30.5, 0.0], body=[0.0, 0.0, 3.14, 3.14])
     home = np.asarray(jax.jit(lambda w: sk.formation_home(ctx_of(lay, w), 0))(w))
     f = stepper(lay, lambda c: sk.move(c, 0))
-    for _ in range(60):
+    # agent2d's normal dash power here: 1.7 x stamina_inc, then 1.1 x once the teammate with the
+    # ball is within 20 m (Strategy::get_normal_dash_power), so the run home takes about 65 cycles
+    for _ in range(90):
         w, cmd = f(w)
     thr = max(1.0, 0.1 * float(jnp.linalg.norm(w.ball_pos - w.pos[0])))
     assert np.linalg.norm(np.asarray(w.pos[0]) - home) <= thr + 0.5
