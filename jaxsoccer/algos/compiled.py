@@ -3,6 +3,7 @@ optionally with their batch split over the local devices (the training loop's pr
 
 from __future__ import annotations
 
+import itertools
 from typing import Any, Callable, Dict, Optional
 
 import chex
@@ -24,8 +25,11 @@ class Compiled:
     ``shard_map`` over the vmapped function (``axes``: leading batch axes of each argument), or the
     env axis of every env step (``env_build(mesh)``: the function with its env steps split)."""
 
+    _instances = itertools.count()  # names stable from run to run (the compilation cache keys on them)
+
     def __init__(self, fn, donate=(), options=None, label="fn", sharded=None):
         self._fn, self._donate, self._options, self._label = fn, donate, options or None, label
+        self._seq = next(Compiled._instances)
         self._sharded = sharded
         self._by_sig: Dict[Any, Callable] = {}
         self._placement: Dict[Any, Any] = {}  # signature -> (batch axis, argument shardings) when split
@@ -62,7 +66,7 @@ class Compiled:
             def body(*a):
                 return inner(*a)
 
-            body.__name__ = f"{self._label}_{id(self)}_{len(self._by_sig)}"
+            body.__name__ = f"{self._label}_{self._seq}_{len(self._by_sig)}"
             kw = {} if shardings is None else dict(in_shardings=shardings[0], out_shardings=shardings[1])
             f = jax.jit(chex.assert_max_traces(body, n=1), donate_argnums=self._donate, compiler_options=self._options, **kw)
             self._by_sig[sig] = f
