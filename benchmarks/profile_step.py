@@ -10,7 +10,11 @@ the autoreset branch (the whole ``step`` minus ``step_env``). Each stage alone w
 to memory, which inside the fused step it need not, so the stages add up to more than the step;
 the shares still say where the work is. Results: benchmarks/results/profile.json.
 
-    python -m benchmarks.profile_step [--scenarios 1v1,2v2] [--batch 8192] [--quick]
+``--planners`` also times each behaviour planner of the agent (slot of the first agent) on its own,
+dense (every game of the batch runs it, as inside ``sparse_cond``'s chunks), in us per call: what
+one game that chose SHOOT, DRIBBLE or PASS costs on top of the step. Results: planners.json.
+
+    python -m benchmarks.profile_step [--scenarios 1v1,2v2] [--batch 8192] [--quick] [--planners]
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ import jax.numpy as jnp
 import jaxsoccer
 from benchmarks.common import machine_info, time_compiled, write_json
 from jaxsoccer import physics as ph
+from jaxsoccer import behaviours as sk
 from jaxsoccer.behaviours import SkillContext
 from jaxsoccer.game import actions as act
 from jaxsoccer.game import referee, rewards
@@ -121,6 +126,42 @@ def stages(env, params):
     }, is_agent
 
 
+def planner_table(env):
+    """name -> function of one game's SkillContext: the agent's planners (first agent slot)."""
+    i = env.layout.agent_slots[0]
+    mates = [s for s in env.layout.offense_slots if s != i]
+    mate = mates[0] if mates else None
+    intent = lambda ctx: ctx.memory[i, act.INTENT_COLUMNS]
+    goal = jnp.asarray([52.5, 0.0])
+    t = {
+        "shot_plan (25 targets x 6 speeds)": lambda ctx: sk.shot_plan(ctx, i),
+        "smart_kick (3 kicks)": lambda ctx: sk.smart_kick(ctx, i, goal, 2.7, 2.6, 3),
+        "smart_kick (2 kicks)": lambda ctx: sk.smart_kick(ctx, i, goal, 2.7, 2.6, 2),
+        "smart_kick (1 kick)": lambda ctx: sk.smart_kick(ctx, i, goal, 2.7, 2.6, 1),
+        "SHOOT (plan + kick)": lambda ctx: sk.shoot(ctx, i),
+        "dribble_search": lambda ctx: sk.dribble_search(ctx, i),
+        "DRIBBLE (agent)": lambda ctx: sk.dribble_agent(ctx, i, intent(ctx)),
+        "hold_ball": lambda ctx: sk.hold_ball(ctx, i),
+        "MOVE": lambda ctx: sk.move(ctx, i),
+    }
+    if mate is not None:
+        t["PASS (to the first teammate)"] = lambda ctx: sk.pass_to(ctx, i, mate)
+        t["pass_candidates"] = lambda ctx: sk.pass_candidates(ctx, i)
+    return t
+
+
+def profile_planners(scenario, B, reps, rng="fast"):
+    """us per call of each planner, dense over B mid-game contexts (one device)."""
+    env, params = jaxsoccer.make(scenario, rng=rng)
+    state, _, _ = _mid_game(env, params, B)
+    ctx = jax.jit(jax.vmap(lambda s: SkillContext.create(s.world, params, env.layout, s.npc_memory)))(state)
+    rows = []
+    for name, f in planner_table(env).items():
+        t = time_compiled(jax.jit(jax.vmap(f)), ctx, reps=reps)
+        rows.append({"scenario": scenario, "planner": name, "batch": B, "median_us_per_call": 1e6 * t["median_s"] / B, "compile_s": t["compile_s"]})
+    return rows
+
+
 def profile(scenario, B, reps, rng="fast"):
     env, params = jaxsoccer.make(scenario, rng=rng)
     state, action, key = _mid_game(env, params, B)
@@ -162,6 +203,7 @@ def main(argv=None):
     ap.add_argument("--batch", type=int, default=8192)
     ap.add_argument("--reps", type=int, default=5)
     ap.add_argument("--quick", action="store_true", help="1v1 only, batch 1024")
+    ap.add_argument("--planners", action="store_true", help="also time each agent planner alone (planners.json)")
     a = ap.parse_args(argv)
     scen = ["1v1"] if a.quick else a.scenarios.split(",")
     B = 1024 if a.quick else a.batch
@@ -174,6 +216,16 @@ def main(argv=None):
             print(f"  {r['stage']:<30} {r['median_us_per_env_step']:8.3f} us  {100 * r['share_of_step']:5.1f} %")
     path = write_json("profile_quick.json" if a.quick else "profile.json", {"benchmark": "profile_step", "machine": machine_info(), "results": rows})
     print(f"\nwrote {path}")
+    if a.planners:
+        prow = []
+        for s in scen:
+            rs = profile_planners(s, B, a.reps)
+            prow += rs
+            print(f"\n{s}, batch {B}, one device: each planner alone, dense (us per call, median)")
+            for r in rs:
+                print(f"  {r['planner']:<36} {r['median_us_per_call']:8.3f} us")
+        path = write_json("planners_quick.json" if a.quick else "planners.json", {"benchmark": "profile_step --planners", "machine": machine_info(), "results": prow})
+        print(f"\nwrote {path}")
 
 
 if __name__ == "__main__":

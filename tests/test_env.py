@@ -175,6 +175,8 @@ def test_determinism_and_spawn_variety():
     assert not np.allclose(a[0], c[0])
 
 
+# slow (a compile of its own); the vmapped high-level step is run by the contract, gymnasium and example tests
+@pytest.mark.slow
 def test_vmap_1024_envs():
     env, params, _, _ = compiled("1v1", "high_level", "high_level")
     keys = jax.random.split(jax.random.PRNGKey(0), 1024)

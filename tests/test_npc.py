@@ -171,6 +171,9 @@ def test_goalie_follows_recorded_hfo_goalie(fname, episode, start, checks):
         w = step(w)
 
 
+# slow (two compiles of the 2v1 scripted step); sparse_cond == dense stays in the default run through
+# test_perf_equivalence (collisions) and test_highlevel_fidelity (the agent's ball-needing actions)
+@pytest.mark.slow
 def test_sparse_onball_planning_equals_dense():
     """sparse_cond runs the on-ball planners only where a scripted player has the ball; the
     commands must equal the dense computation exactly, over a batch of mid-game states."""

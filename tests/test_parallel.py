@@ -149,6 +149,8 @@ def test_choose_batch_axis_and_setting(monkeypatch):
         parallel.shard_setting("sideways")
 
 
+# slow; the default run keeps the two-device training checks of this file
+@pytest.mark.slow
 def test_env_rollout_two_devices_bitwise():
     _on_two_devices(check_env_rollout_bitwise)
 

@@ -117,6 +117,8 @@ def test_nature_and_small_cnn_q_networks_on_frame_stacks():
         networks.QNetwork(num_actions=3, input_ndim=2, torso="small_cnn").init(jax.random.PRNGKey(0), jnp.ones((1, 4, 8)))
 
 
+# slow; the default run keeps the pixel env, the frame stacks and the CNN Q-networks
+@pytest.mark.slow
 def test_pixel_dqn_chunk_trains_from_uint8_frames():
     cfg = C.load_config(
         os.path.join(os.path.dirname(__file__), "..", "configs", "dqn_pixels_1v0.yaml"),

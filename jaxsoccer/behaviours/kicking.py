@@ -68,6 +68,28 @@ def _opponent_penalty(ctx, i, pts, t):
     return 600.0 * kick + 500.0 * tackle + 300.0 * (tackle_next & ~tackle)
 
 
+def _norm(x, y):
+    """safe_norm of the vectors (x, y) given as two arrays."""
+    s = x * x + y * y
+    pos = s > 0
+    return jnp.where(pos, jnp.sqrt(jnp.where(pos, s, 1.0)), 0.0)
+
+
+def _unit(x, y):
+    """safe_unit of the vectors (x, y) given as two arrays: (ux, uy), (1, 0) for the zero vector."""
+    n = _norm(x, y)
+    pos = n > 0
+    m = jnp.where(pos, n, 1.0)
+    return jnp.where(pos, x / m, 1.0), jnp.where(pos, y / m, 0.0)
+
+
+def _clear_xy(ax, ay, bx, by, cx, cy, radius):
+    """:func:`_clear_of_body` with x / y apart."""
+    abx, aby = bx - ax, by - ay
+    t = jnp.clip(((cx - ax) * abx + (cy - ay) * aby) / jnp.maximum(abx * abx + aby * aby, 1e-9), 0.0, 1.0)
+    return _norm(ax + abx * t - cx, ay + aby * t - cy) >= radius
+
+
 def _clear_of_body(a, b, centre, radius):
     """The ball's straight move from ``a`` to ``b`` keeps ``radius`` from the player at ``centre``."""
     ab = b - a
@@ -117,17 +139,21 @@ def smart_kick_info(ctx, i, target_world, speed, speed_thr, max_kicks=3):
     amax_s = jnp.minimum(pp.maxpower * rate_s, pp.ball_accel_max)
     body_r = ctx.psize[i] + pp.ball_size
 
-    def release(vel_before, at, rate, amax):
-        """(reachable speed, release power) of the final kick from ``at`` with the ball moving
-        at ``vel_before``."""
-        u = safe_unit(tgt - at)
-        s = max_speed_along(vel_before, u, amax, smax)
+    tx, ty = tgt[0], tgt[1]
+
+    def release(vx, vy, ax, ay, rate, amax):
+        """(reachable speed, release power) of the final kick from (ax, ay) with the ball moving
+        at (vx, vy); x / y apart, so that the (S, S) arrays have no minor axis of 2."""
+        ux, uy = _unit(tx - ax, ty - ay)
+        vu = vx * ux + vy * uy
+        disc = amax**2 - (vx * vx + vy * vy) + vu**2
+        s = jnp.where(disc >= 0, jnp.clip(vu + jnp.sqrt(jnp.maximum(disc, 0.0)), 0.0, smax), 0.0)
         r = jnp.minimum(speed, s)
-        power = safe_norm(r[..., None] * u - vel_before) / jnp.maximum(rate, 1e-6)
+        power = _norm(r * ux - vx, r * uy - vy) / jnp.maximum(rate, 1e-6)
         return s, power
 
     # one kick
-    s_1, pw_1 = release(vb, b, rate0, amax0)
+    s_1, pw_1 = release(vb[0], vb[1], b[0], b[1], rate0, amax0)
     # two kicks: to state j, release from there
     w1 = c1 - b
     a1 = w1 - vb
@@ -147,22 +173,24 @@ def smart_kick_info(ctx, i, target_world, speed, speed_thr, max_kicks=3):
     sc1 = score(s_1, pw_1, 1, 0.0)
     s_2, s_3 = jnp.zeros((S,), dt), jnp.zeros((S, S), dt)
     sc2, sc3 = neg((S,)), neg((S, S))
+    c1x, c1y, c2x, c2y = c1[:, 0], c1[:, 1], c2[:, 0], c2[:, 1]
     if static_max >= 2:
         ok1 = (safe_norm(a1) <= amax0) & (safe_norm(w1) <= smax) & _clear_of_body(b, c1, 0.5 * (p + p1), body_r)
-        s_2, pw_2 = release(w1 * bd, c1, rate_s, amax_s)
+        s_2, pw_2 = release(w1[:, 0] * bd, w1[:, 1] * bd, c1x, c1y, rate_s, amax_s)
         th1 = _opponent_penalty(ctx, i, c1, 1.0)
         sc2 = jnp.where(ok1 & (max_kicks >= 2), score(s_2, pw_2, 2, th1), -jnp.inf)
     if static_max >= 3:
-        # three kicks: to state j, then state k, release from k
-        w2 = c2[None, :, :] - c1[:, None, :]  # (S, S, 2)
-        a2 = w2 - (w1 * bd)[:, None, :]
+        # three kicks: to state j, then state k, release from k ((S, S) arrays, x / y apart)
+        w2x, w2y = c2x[None, :] - c1x[:, None], c2y[None, :] - c1y[:, None]
+        a2x, a2y = w2x - (w1[:, 0] * bd)[:, None], w2y - (w1[:, 1] * bd)[:, None]
+        mid = 0.5 * (p1 + p2)
         ok2 = (
             ok1[:, None]
-            & (safe_norm(a2) <= amax_s[:, None])
-            & (safe_norm(w2) <= smax)
-            & _clear_of_body(c1[:, None, :], c2[None, :, :], 0.5 * (p1 + p2), body_r)
+            & (_norm(a2x, a2y) <= amax_s[:, None])
+            & (_norm(w2x, w2y) <= smax)
+            & _clear_xy(c1x[:, None], c1y[:, None], c2x[None, :], c2y[None, :], mid[0], mid[1], body_r)
         )
-        s_3, pw_3 = release(w2 * bd, c2[None, :, :], rate_s[None, :], amax_s[None, :])
+        s_3, pw_3 = release(w2x * bd, w2y * bd, c2x[None, :], c2y[None, :], rate_s[None, :], amax_s[None, :])
         th2 = _opponent_penalty(ctx, i, c2, 2.0)
         sc3 = jnp.where(ok2 & (max_kicks >= 3), score(s_3, pw_3, 3, th1[:, None] + th2[None, :]), -jnp.inf)
     k2, k3 = jnp.argmax(sc2), jnp.argmax(sc3.reshape(-1))
