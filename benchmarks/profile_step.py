@@ -224,7 +224,9 @@ def main(argv=None):
             print(f"\n{s}, batch {B}, one device: each planner alone, dense (us per call, median)")
             for r in rs:
                 print(f"  {r['planner']:<36} {r['median_us_per_call']:8.3f} us")
-        path = write_json("planners_quick.json" if a.quick else "planners.json", {"benchmark": "profile_step --planners", "machine": machine_info(), "results": prow})
+        path = write_json(
+            "planners_quick.json" if a.quick else "planners.json", {"benchmark": "profile_step --planners", "machine": machine_info(), "results": prow}
+        )
         print(f"\nwrote {path}")
 
 

@@ -93,6 +93,21 @@ def test_ray_reach_equals_original_layout(seed, extras):
     assert 0 < int(jnp.sum(g | fl)) < g.size
 
 
+@pytest.mark.parametrize("seed", range(3))
+def test_ray_reach_on_one_speed_per_path_equals_the_full_table(seed):
+    """shot_plan tests "never reaches" (extras 1) only at each path's chosen speed: ray_reach on
+    the (J, 1, N) slice must equal the (J, S) table's entries there."""
+    kin, qv, qg, origin, u, t, n, mask = _inputs(seed, J=9, S=4)
+    k = jnp.asarray(np.random.default_rng(seed).integers(0, 4, 9))
+    ar = jnp.arange(9)
+    rr = lambda t, m: skills.ray_reach(kin, qv, qg, origin, u, t, n, m, 1.085, 1.2, 0.15, extras=(1.0,))[0]
+    g_full, f_full = jax.jit(rr)(t, mask)
+    g_one, f_one = jax.jit(rr)(t[ar, k][:, None], mask[ar, k][:, None])
+    np.testing.assert_array_equal(np.asarray(g_one[:, 0]), np.asarray(g_full[ar, k]))
+    np.testing.assert_array_equal(np.asarray(f_one[:, 0]), np.asarray(f_full[ar, k]))
+    assert 0 < int(jnp.sum(g_full | f_full)) < g_full.size
+
+
 def test_collision_loop_under_vmap_runs_only_colliding_worlds_with_unchanged_results():
     """resolve_collisions under vmap runs its loop only for the worlds that overlap (sparse_cond);
     the result must equal each world resolved on its own, and the fixed-iteration loop (the

@@ -60,14 +60,17 @@ def shot_plan(ctx, i, side=None) -> ShotPlan:
     mask = n[None, None, :] <= n_cross[..., None]
     kr = ctx.kick_area[oi]
     cr = pp.catchable_area_l
-    (g_reach, f_reach), (g_reach1, f_reach1) = ray_reach(kin, ov, og, b, u, travel, n, mask, kr, cr, SHOT_BUFFER, extras=(0.0, 1.0))
+    ((g_reach, f_reach),) = ray_reach(kin, ov, og, b, u, travel, n, mask, kr, cr, SHOT_BUFFER)
     safe = sp_ok & crosses & ~g_reach & ~f_reach  # (25, 6)
     found_t = jnp.any(safe, 1)
     k = jnp.argmax(safe, 1)
     ar = jnp.arange(SHOT_TARGETS)
     spd = speeds[ar, k]
-    g_never = ~g_reach1[ar, k]
-    o_never = ~f_reach1[ar, k]
+    # "never reaches" (one cycle more for the opponents) matters only at each target's chosen
+    # speed: tested on those 25 courses alone, not on all 25 x 6
+    ((g_reach1, f_reach1),) = ray_reach(kin, ov, og, b, u, travel[ar, k][:, None], n, mask[ar, k][:, None], kr, cr, SHOT_BUFFER, extras=(1.0,))
+    g_never = ~g_reach1[:, 0]
+    o_never = ~f_reach1[:, 0]
     one_kick = spd <= s1 + 1e-6
     has_g = jnp.any(og)
     gpos = jnp.sum(jnp.where(og[:, None], fr.pos[oi], 0.0), 0)
