@@ -11,7 +11,7 @@ to memory, which inside the fused step it need not, so the stages add up to more
 the shares still say where the work is. Results: benchmarks/results/profile.json.
 
 ``--planners`` also times each behaviour planner of the agent (slot of the first agent) on its own,
-dense (every game of the batch runs it, as inside ``sparse_cond``'s chunks), in us per call: what
+in chunks of 64 games (every game of a chunk runs it, as inside ``sparse_cond``), in us per call: what
 one game that chose SHOOT, DRIBBLE or PASS costs on top of the step. Results: planners.json.
 
     python -m benchmarks.profile_step [--scenarios 1v1,2v2] [--batch 8192] [--quick] [--planners]
@@ -26,12 +26,13 @@ import jax.numpy as jnp
 
 import jaxsoccer
 from benchmarks.common import machine_info, time_compiled, write_json
-from jaxsoccer import physics as ph
 from jaxsoccer import behaviours as sk
+from jaxsoccer import physics as ph
 from jaxsoccer.behaviours import SkillContext
 from jaxsoccer.game import actions as act
 from jaxsoccer.game import referee, rewards
 from jaxsoccer.game import scripted as npc
+from jaxsoccer.sim import sparse
 from jaxsoccer.sim.fastrng import uniforms
 
 
@@ -151,13 +152,14 @@ def planner_table(env):
 
 
 def profile_planners(scenario, B, reps, rng="fast"):
-    """us per call of each planner, dense over B mid-game contexts (one device)."""
+    """us per call of each planner over B mid-game contexts (one device), in chunks of
+    ``sparse.DEFAULT_CHUNK`` games as ``sparse_cond`` runs them."""
     env, params = jaxsoccer.make(scenario, rng=rng)
     state, _, _ = _mid_game(env, params, B)
     ctx = jax.jit(jax.vmap(lambda s: SkillContext.create(s.world, params, env.layout, s.npc_memory)))(state)
     rows = []
     for name, f in planner_table(env).items():
-        t = time_compiled(jax.jit(jax.vmap(f)), ctx, reps=reps)
+        t = time_compiled(jax.jit(lambda c, f=f: jax.lax.map(f, c, batch_size=sparse.DEFAULT_CHUNK)), ctx, reps=reps)
         rows.append({"scenario": scenario, "planner": name, "batch": B, "median_us_per_call": 1e6 * t["median_s"] / B, "compile_s": t["compile_s"]})
     return rows
 

@@ -21,10 +21,10 @@ from jaxsoccer.behaviours.context import (
     select,
     team_sets,
 )
-from jaxsoccer.behaviours.evaluation import field_eval, in_play_area, ray_reach
+from jaxsoccer.behaviours.evaluation import field_eval, in_play_area, in_play_area_xy, ray_reach
 from jaxsoccer.behaviours.kicking import kick_accel_cmd, kick_rate, smart_kick
 from jaxsoccer.behaviours.movement import intercept
-from jaxsoccer.sim.vecmath import deg2rad, polar, safe_norm, safe_unit, vec_angle, wrap_angle
+from jaxsoccer.sim.vecmath import deg2rad, norm_xy, polar, safe_norm, safe_unit, vec_angle, wrap_angle
 
 # ------------------------------------------------------------------------------------ dribbling
 
@@ -69,7 +69,9 @@ def _dribble_plans(ctx, i, fr, dirs, n_dash, side=None, check_opponents=True):
     t = jnp.arange(1, T_DRIBBLE + 1, dtype=dt)  # (Tm,)
     drift = p + v * ((1.0 - d**t) / (1.0 - d))[:, None]  # (Tm, 2)
     dash_n = jnp.clip(t[None, :] - 1.0 - n_turn[:, None], 0.0, nd[:, None])  # (C, Tm)
-    ppos = drift[None] + um[:, None, :] * dash_dist(ctx.acc[i], d, dash_n)[..., None]  # (C, Tm, 2)
+    dd = dash_dist(ctx.acc[i], d, dash_n)
+    # the (C, Tm) paths with x / y apart (no minor axis of 2 under vmap; same bits)
+    ppx, ppy = drift[None, :, 0] + um[:, 0:1] * dd, drift[None, :, 1] + um[:, 1:2] * dd
     pT = p + v * ((1.0 - d**T) / (1.0 - d))[:, None] + um * dash_dist(ctx.acc[i], d, nd)[:, None]
     target = pT + um * DRIBBLE_FRONT
     fT = (1.0 - pp.ball_decay**T) / (1.0 - pp.ball_decay)
@@ -77,11 +79,12 @@ def _dribble_plans(ctx, i, fr, dirs, n_dash, side=None, check_opponents=True):
     a = V - vb
     _, amax = kick_rate(ctx, i, fr)
     kick_ok = (safe_norm(a) <= amax) & (safe_norm(V) <= pp.ball_speed_max * 0.999)
-    bpath = b + V[:, None, :] * ((1.0 - pp.ball_decay**t) / (1.0 - pp.ball_decay))[None, :, None]  # (C, Tm, 2)
+    gb = ((1.0 - pp.ball_decay**t) / (1.0 - pp.ball_decay))[None, :]
+    bpx, bpy = b[0] + V[:, 0:1] * gb, b[1] + V[:, 1:2] * gb  # (C, Tm)
     live = t[None, :] <= T[:, None]
-    sep = safe_norm(bpath - ppos)
+    sep = norm_xy(bpx - ppx, bpy - ppy)
     no_coll = jnp.all(~live | (sep > ctx.psize[i] + pp.ball_size + 0.05), -1)
-    in_area = jnp.all(~live | in_play_area(bpath, fr.sign, 0.5), -1)
+    in_area = jnp.all(~live | in_play_area_xy(bpx, bpy, fr.sign, 0.5), -1)
     valid = kick_ok & no_coll & in_area & ctx.kickable[i] & turn_ok
     if check_opponents:
         _, _, oi, ov = team_sets(ctx, i, side)

@@ -51,9 +51,14 @@ def field_eval(pts, opp_pos, opp_valid, opp_goalie, holder_self, catch_r=1.2, ki
 
 def in_play_area(pts, sign, margin):
     """Ball inside the HFO area of the own frame (offense x in [0, 52.5], defense [-52.5, 0])."""
+    return in_play_area_xy(pts[..., 0], pts[..., 1], sign, margin)
+
+
+def in_play_area_xy(x, y, sign, margin):
+    """:func:`in_play_area` of the points (x, y) given as two arrays."""
     lo = jnp.where(sign > 0, 0.0, -field.HALF_LENGTH) + margin
     hi = jnp.where(sign > 0, field.HALF_LENGTH, 0.0) - margin
-    return (pts[..., 0] >= lo) & (pts[..., 0] <= hi) & (jnp.abs(pts[..., 1]) <= field.HALF_WIDTH - margin)
+    return (x >= lo) & (x <= hi) & (jnp.abs(y) <= field.HALF_WIDTH - margin)
 
 
 def ray_reach(kin: Kin, q_valid, q_goalie, origin, u, t, n, step_mask, kick_r, catch_r, buffer, extras=(0.0,)):

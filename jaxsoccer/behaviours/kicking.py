@@ -7,7 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxsoccer.behaviours.context import cmd_kick, cmd_none, first_of, own_state, team_sets
-from jaxsoccer.sim.vecmath import polar, rad2deg, safe_norm, safe_unit, vec_angle, wrap_angle
+from jaxsoccer.sim.vecmath import norm_xy, polar, rad2deg, safe_norm, safe_unit, unit_xy, vec_angle, wrap_angle
 
 
 def kick_rate(ctx, i, fr=None):
@@ -68,26 +68,11 @@ def _opponent_penalty(ctx, i, pts, t):
     return 600.0 * kick + 500.0 * tackle + 300.0 * (tackle_next & ~tackle)
 
 
-def _norm(x, y):
-    """safe_norm of the vectors (x, y) given as two arrays."""
-    s = x * x + y * y
-    pos = s > 0
-    return jnp.where(pos, jnp.sqrt(jnp.where(pos, s, 1.0)), 0.0)
-
-
-def _unit(x, y):
-    """safe_unit of the vectors (x, y) given as two arrays: (ux, uy), (1, 0) for the zero vector."""
-    n = _norm(x, y)
-    pos = n > 0
-    m = jnp.where(pos, n, 1.0)
-    return jnp.where(pos, x / m, 1.0), jnp.where(pos, y / m, 0.0)
-
-
 def _clear_xy(ax, ay, bx, by, cx, cy, radius):
     """:func:`_clear_of_body` with x / y apart."""
     abx, aby = bx - ax, by - ay
     t = jnp.clip(((cx - ax) * abx + (cy - ay) * aby) / jnp.maximum(abx * abx + aby * aby, 1e-9), 0.0, 1.0)
-    return _norm(ax + abx * t - cx, ay + aby * t - cy) >= radius
+    return norm_xy(ax + abx * t - cx, ay + aby * t - cy) >= radius
 
 
 def _clear_of_body(a, b, centre, radius):
@@ -144,12 +129,12 @@ def smart_kick_info(ctx, i, target_world, speed, speed_thr, max_kicks=3):
     def release(vx, vy, ax, ay, rate, amax):
         """(reachable speed, release power) of the final kick from (ax, ay) with the ball moving
         at (vx, vy); x / y apart, so that the (S, S) arrays have no minor axis of 2."""
-        ux, uy = _unit(tx - ax, ty - ay)
+        ux, uy = unit_xy(tx - ax, ty - ay)
         vu = vx * ux + vy * uy
         disc = amax**2 - (vx * vx + vy * vy) + vu**2
         s = jnp.where(disc >= 0, jnp.clip(vu + jnp.sqrt(jnp.maximum(disc, 0.0)), 0.0, smax), 0.0)
         r = jnp.minimum(speed, s)
-        power = _norm(r * ux - vx, r * uy - vy) / jnp.maximum(rate, 1e-6)
+        power = norm_xy(r * ux - vx, r * uy - vy) / jnp.maximum(rate, 1e-6)
         return s, power
 
     # one kick
@@ -186,8 +171,8 @@ def smart_kick_info(ctx, i, target_world, speed, speed_thr, max_kicks=3):
         mid = 0.5 * (p1 + p2)
         ok2 = (
             ok1[:, None]
-            & (_norm(a2x, a2y) <= amax_s[:, None])
-            & (_norm(w2x, w2y) <= smax)
+            & (norm_xy(a2x, a2y) <= amax_s[:, None])
+            & (norm_xy(w2x, w2y) <= smax)
             & _clear_xy(c1x[:, None], c1y[:, None], c2x[None, :], c2y[None, :], mid[0], mid[1], body_r)
         )
         s_3, pw_3 = release(w2x * bd, w2y * bd, c2x[None, :], c2y[None, :], rate_s[None, :], amax_s[None, :])

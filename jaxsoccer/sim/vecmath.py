@@ -31,6 +31,23 @@ def safe_unit(v, axis=-1, default=(1.0, 0.0)):
     return jnp.where(pos, v / jnp.where(pos, n, 1.0), d)
 
 
+def norm_xy(x, y):
+    """:func:`safe_norm` of the vectors (x, y) given as two arrays (same bits). Under ``vmap`` a
+    trailing axis of 2 is the minor axis XLA's CPU loops vectorise along; planners with large
+    per-game arrays keep x and y apart instead."""
+    s = x * x + y * y
+    pos = s > 0
+    return jnp.where(pos, jnp.sqrt(jnp.where(pos, s, 1.0)), 0.0)
+
+
+def unit_xy(x, y):
+    """:func:`safe_unit` of the vectors (x, y) given as two arrays: (ux, uy); (1, 0) for the zero vector."""
+    n = norm_xy(x, y)
+    pos = n > 0
+    m = jnp.where(pos, n, 1.0)
+    return jnp.where(pos, x / m, 1.0), jnp.where(pos, y / m, 0.0)
+
+
 def safe_atan2(y, x):
     """atan2 with atan2(0, 0) = 0 and a finite (zero) gradient there."""
     zero = (x == 0) & (y == 0)
