@@ -61,7 +61,8 @@ SUITE = {
     ),
     "npc": ("benchmarks.npc_baselines", ["--cost-only"], ["--cost-only", "--quick"], "npc.json", "npc.json"),
     "train": ("benchmarks.train_throughput", [], ["--quick"], "train.json", "train_quick.json"),
-    "profile": ("benchmarks.profile_step", ["--scenarios", "1v1,2v2"], None, "profile.json", None),
+    "profile": ("benchmarks.profile_step", ["--scenarios", "1v1,2v2", "--planners"], None, "profile.json", None),
+    "core_scaling": ("benchmarks.core_scaling", [], ["--quick"], "core_scaling.json", "core_scaling_quick.json"),
 }
 
 _CHILD = (
@@ -217,6 +218,23 @@ def summary(quick, mem):
         for st in stages:
             cells = [f"{by[(sc, st)]['median_us_per_env_step']:.2f} ({100 * by[(sc, st)]['share_of_step']:.0f} %)" if (sc, st) in by else "" for sc in scen]
             lines.append(f"| {st} | " + " | ".join(cells) + " |")
+        lines.append("")
+    cs = _load(pick("core_scaling.json", "core_scaling_quick.json"))
+    if cs:
+        lines += [
+            f"## What the second core buys (steady state, batch {cs['results'][0]['batch']}, {cs['results'][0]['actions']} actions)",
+            "",
+            "One JAX device already runs its large loops on XLA's intra-op thread pool (more than one core busy); "
+            "the single-core figure pins the process to one core.",
+            "",
+            "| scenario | configuration | env-steps/s | cores busy | x over 1 core | x over 1 device |",
+            "|---|---|---|---|---|---|",
+        ]
+        for r in cs["results"]:
+            lines.append(
+                f"| {r['scenario']} | {r['config']} ({r['devices']} device(s)) | {_fmt(r['env_steps_per_s'])} | {r['cpu_cores_busy']:.2f} | "
+                f"{r['speedup_over_1_core']:.2f} | {r['speedup_over_1_device']:.2f} |"
+            )
         lines.append("")
     if mem:
         lines += ["## Peak memory and wall time per benchmark process", "", "| benchmark | peak RSS MB | wall s |", "|---|---|---|"]
