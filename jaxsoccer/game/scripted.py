@@ -114,7 +114,17 @@ def basic_offensive_kick(ctx, i, ps: sk.PassSet, side=1):
     4 m of the receive point (or any pass with an opponent within 7 m); else a 5 m dribble along the
     body (nearest opponent 3.3-5 m, facing forward, no opponent 10 m / +-30 deg ahead); else a
     dribble towards (50, +-clip(|y|, 20, 27)) (y +-10 beyond x = 35), fast (5 dashes) with no
-    opponent within 15 m / +-30 deg of that direction, else slow (2); else hold the ball."""
+    opponent within 15 m / +-30 deg of that direction, else slow (2); else hold the ball.
+    Returns (command, intent)."""
+    use_pass, pt_world, speed, other = _basic_offensive_plan(ctx, i, ps, side)
+    pass_cmd, two = sk.smart_kick_info(ctx, i, pt_world, speed, 0.96 * speed, 3)
+    intent = sk.kick_intent(two, pt_world, speed)
+    return sk.select(use_pass, pass_cmd, other), jnp.where(use_pass, intent, 0.0)
+
+
+def _basic_offensive_plan(ctx, i, ps: sk.PassSet, side=1):
+    """:func:`basic_offensive_kick` up to its pass kick: (passes, receive point (world), first
+    speed, the dribble command used when it does not pass)."""
     fr = ctx.frame(i)
     dt = fr.pos.dtype
     p, body = fr.pos[i], fr.body[i]
@@ -125,8 +135,6 @@ def basic_offensive_kick(ctx, i, ps: sk.PassSet, side=1):
     use_fwd = jnp.any(ps.forward_free)
     use_any = jnp.any(ps.direct_ok) & (nearest < 7.0)
     r = jnp.where(use_fwd, jnp.argmax(fwd_val), jnp.argmax(any_val))
-    pass_cmd, two = sk.smart_kick_info(ctx, i, direct_pt[r] * fr.sign, ps.speed[r, 0], 0.96 * ps.speed[r, 0], 3)
-    intent = sk.kick_intent(two, direct_pt[r] * fr.sign, ps.speed[r, 0])
     body_ok = (nearest >= 3.3) & (nearest <= 5.0) & (jnp.abs(body) < deg2rad(70.0)) & _sector_free(fr, p, oi, ov, body, 10.0, deg2rad(30.0))
     body_drib = sk.dribble_to(ctx, i, p + polar(jnp.asarray(5.0, dt), body), 1.0, ctx.pp.max_dash_power, 2)
     sgn = jnp.where(p[1] >= 0, 1.0, -1.0)
@@ -135,8 +143,8 @@ def basic_offensive_kick(ctx, i, ps: sk.PassSet, side=1):
     fast = _sector_free(fr, p, oi, ov, vec_angle(tgt - p), 15.0, deg2rad(30.0))
     drib_fast = sk.dribble_to(ctx, i, tgt, 1.0, ctx.pp.max_dash_power, 5)
     drib_slow = sk.dribble_to(ctx, i, tgt, 1.0, ctx.pp.max_dash_power, 2)
-    cmd = sk.first_of([(use_fwd | use_any, pass_cmd), (body_ok, body_drib), (fast, drib_fast)], drib_slow)
-    return cmd, jnp.where(use_fwd | use_any, intent, 0.0)
+    other = sk.first_of([(body_ok, body_drib), (fast, drib_fast)], drib_slow)
+    return use_fwd | use_any, direct_pt[r] * fr.sign, ps.speed[r, 0], other
 
 
 def agent2d_onball(ctx, i, side=1):
@@ -151,7 +159,6 @@ def _agent2d_onball(ctx, i, side=1):
     fr = ctx.frame(i)
     plan = sk.shot_plan(ctx, i, side)
     shoot_now = plan.found & (plan.dist <= sk.NPC_SHOOT_DIST)
-    shot, shot_intent = sk.shoot_with_plan_info(ctx, i, plan)
     hard = sk.opponent_kickable(ctx, i)
     hard_cmd = sk.hard_kick_at_goal(ctx, i)
     ps = sk.pass_candidates(ctx, i, side)
@@ -166,18 +173,23 @@ def _agent2d_onball(ctx, i, side=1):
     chain_ok = jnp.isfinite(vals[best])
     ppt = ps.point.reshape(-1, 2)[kp]
     pspd = ps.speed.reshape(-1)[kp]
-    pass_cmd, ptwo = sk.smart_kick_info(ctx, i, ppt * fr.sign, pspd, 0.96 * pspd, 3)
-    pass_intent = sk.kick_intent(ptwo, ppt * fr.sign, pspd)
+    fb_pass, fb_pt, fb_speed, fb_other = _basic_offensive_plan(ctx, i, ps, side)
+    # at most one of the shot, the chain's pass and the fallback pass is kicked: one smart_kick
+    # (three-kick sequences) for whichever it is, not one for each
+    kick_pt = jnp.where(shoot_now, plan.target * fr.sign, jnp.where(chain_ok, ppt * fr.sign, fb_pt))
+    kick_speed = jnp.where(shoot_now, plan.speed, jnp.where(chain_ok, pspd, fb_speed))
+    kick_thr = jnp.where(shoot_now, 0.99 * plan.speed, jnp.where(chain_ok, 0.96 * pspd, 0.96 * fb_speed))
+    kick_cmd, two = sk.smart_kick_info(ctx, i, kick_pt, kick_speed, kick_thr, 3)
+    kick_intent = sk.kick_intent(two, kick_pt, kick_speed)
     drib_cmd = sk.kick_accel_cmd(ctx, i, ds.accel[kd], True, fr)
     sp_cmd = sk.kick_accel_cmd(ctx, i, sp.accel[ks], True, fr)
-    chain = sk.first_of([(best == 0, pass_cmd), (best == 1, drib_cmd)], sp_cmd)
-    fallback, fb_intent = basic_offensive_kick(ctx, i, ps, side)
+    chain = sk.first_of([(best == 0, kick_cmd), (best == 1, drib_cmd)], sp_cmd)
+    fallback = sk.select(fb_pass, kick_cmd, fb_other)
     conds = [ctx.frozen[i], shoot_now, hard, chain_ok]
-    cmd = sk.first_of(list(zip(conds, [sk.cmd_none(True, fr.pos.dtype), shot, hard_cmd, chain])), fallback)
+    cmd = sk.first_of(list(zip(conds, [sk.cmd_none(True, fr.pos.dtype), kick_cmd, hard_cmd, chain])), fallback)
     zero = jnp.zeros((3,), fr.pos.dtype)
-    intent = jnp.where(
-        ctx.frozen[i], zero, jnp.where(shoot_now, shot_intent, jnp.where(hard, zero, jnp.where(chain_ok, jnp.where(best == 0, pass_intent, zero), fb_intent)))
-    )
+    kicks = shoot_now | jnp.where(chain_ok, best == 0, fb_pass)
+    intent = jnp.where(ctx.frozen[i] | (~shoot_now & hard) | ~kicks, zero, kick_intent)
     passes = ~ctx.frozen[i] & ~shoot_now & ~hard & chain_ok & (best == 0)
     receiver = ps.receiver[kp // ps.point.shape[1]]
     said = jnp.concatenate([jnp.where(passes, receiver, -1).astype(zero.dtype)[None], (ppt * fr.sign).astype(zero.dtype)])
