@@ -62,7 +62,7 @@ SUITE = {
     "npc": ("benchmarks.npc_baselines", ["--cost-only"], ["--cost-only", "--quick"], "npc.json", "npc.json"),
     "train": ("benchmarks.train_throughput", [], ["--quick"], "train.json", "train_quick.json"),
     "profile": ("benchmarks.profile_step", ["--scenarios", "1v1,2v2", "--planners"], None, "profile.json", None),
-    "core_scaling": ("benchmarks.core_scaling", [], ["--quick"], "core_scaling.json", "core_scaling_quick.json"),
+    "core_scaling": ("benchmarks.core_scaling", [], None, "core_scaling.json", None),
 }
 
 _CHILD = (
