@@ -199,6 +199,21 @@ def profile(scenario, B, reps, rng="fast"):
     return rows
 
 
+def _report(fn, scen, B, reps, key, value, what, name, quick):
+    """Run ``fn`` for every scenario, print its rows and write ``name``.json (``name``_quick.json
+    with ``quick``)."""
+    rows = []
+    for sc in scen:
+        rs = fn(sc, B, reps)
+        rows += rs
+        print(f"\n{sc}, batch {B}, one device ({what})")
+        for r in rs:
+            share = f"  {100 * r['share_of_step']:5.1f} %" if "share_of_step" in r else ""
+            print(f"  {r[key]:<36} {r[value]:8.3f} us{share}")
+    path = write_json(f"{name}_quick.json" if quick else f"{name}.json", {"benchmark": f"profile_step ({name})", "machine": machine_info(), "results": rows})
+    print(f"\nwrote {path}")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(allow_abbrev=False, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scenarios", default="1v1,2v2")
@@ -209,27 +224,11 @@ def main(argv=None):
     a = ap.parse_args(argv)
     scen = ["1v1"] if a.quick else a.scenarios.split(",")
     B = 1024 if a.quick else a.batch
-    rows = []
-    for s in scen:
-        rs = profile(s, B, a.reps)
-        rows += rs
-        print(f"\n{s}, batch {B}, one device (us per env step, median; share of the whole step)")
-        for r in rs:
-            print(f"  {r['stage']:<30} {r['median_us_per_env_step']:8.3f} us  {100 * r['share_of_step']:5.1f} %")
-    path = write_json("profile_quick.json" if a.quick else "profile.json", {"benchmark": "profile_step", "machine": machine_info(), "results": rows})
-    print(f"\nwrote {path}")
+    _report(profile, scen, B, a.reps, "stage", "median_us_per_env_step", "us per env step, median", "profile", a.quick)
     if a.planners:
-        prow = []
-        for s in scen:
-            rs = profile_planners(s, B, a.reps)
-            prow += rs
-            print(f"\n{s}, batch {B}, one device: each planner alone, dense (us per call, median)")
-            for r in rs:
-                print(f"  {r['planner']:<36} {r['median_us_per_call']:8.3f} us")
-        path = write_json(
-            "planners_quick.json" if a.quick else "planners.json", {"benchmark": "profile_step --planners", "machine": machine_info(), "results": prow}
+        _report(
+            profile_planners, scen, B, a.reps, "planner", "median_us_per_call", "each planner alone in chunks of 64, us per call, median", "planners", a.quick
         )
-        print(f"\nwrote {path}")
 
 
 if __name__ == "__main__":
