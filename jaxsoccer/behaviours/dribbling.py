@@ -70,7 +70,7 @@ def _dribble_plans(ctx, i, fr, dirs, n_dash, side=None, check_opponents=True):
     drift = p + v * ((1.0 - d**t) / (1.0 - d))[:, None]  # (Tm, 2)
     dash_n = jnp.clip(t[None, :] - 1.0 - n_turn[:, None], 0.0, nd[:, None])  # (C, Tm)
     dd = dash_dist(ctx.acc[i], d, dash_n)
-    # the (C, Tm) paths with x / y apart (no minor axis of 2 under vmap; same bits)
+    # the (C, Tm) paths with x / y apart (no minor axis of 2 under vmap; golden rollouts unchanged)
     ppx, ppy = drift[None, :, 0] + um[:, 0:1] * dd, drift[None, :, 1] + um[:, 1:2] * dd
     pT = p + v * ((1.0 - d**T) / (1.0 - d))[:, None] + um * dash_dist(ctx.acc[i], d, nd)[:, None]
     target = pT + um * DRIBBLE_FRONT

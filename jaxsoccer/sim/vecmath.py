@@ -32,9 +32,10 @@ def safe_unit(v, axis=-1, default=(1.0, 0.0)):
 
 
 def norm_xy(x, y):
-    """:func:`safe_norm` of the vectors (x, y) given as two arrays (same bits). Under ``vmap`` a
-    trailing axis of 2 is the minor axis XLA's CPU loops vectorise along; planners with large
-    per-game arrays keep x and y apart instead."""
+    """:func:`safe_norm` of the vectors (x, y) given as two arrays (the same formula; XLA may round
+    the fused sum of a size-2 axis differently in the last bit). Under ``vmap`` a trailing axis of 2
+    is the minor axis XLA's CPU loops vectorise along; planners with large per-game arrays keep x
+    and y apart instead."""
     s = x * x + y * y
     pos = s > 0
     return jnp.where(pos, jnp.sqrt(jnp.where(pos, s, 1.0)), 0.0)
