@@ -6,7 +6,7 @@
 
 Controlled players are array-first: ``obs (A, dim)``, ``reward (A,)``, actions ``(A,)`` (discrete)
 or ``(A, k)`` / ``(types (A,), params (A, k))``; ``terminated`` (GOAL, CAPTURED_BY_DEFENSE,
-OUT_OF_BOUNDS) and ``truncated`` (OUT_OF_TIME) are scalars for the whole game. ``step``
+OUT_OF_BOUNDS) and ``truncated`` (OUT_OF_TIME, either of its two rules) are scalars for the whole game. ``step``
 autoresets in the same step: the returned observation and state belong to the next trial, and
 ``info["final_obs"]`` holds the observation of the terminal state (learners bootstrap from it,
 never from the reset observation). ``info`` has the same keys on every step:
@@ -16,6 +16,11 @@ never from the reset observation). ``info`` has the same keys on every step:
   ``final_action_mask`` in the pre-reset state; ``last_action_ok`` (A,) success of the behaviour
   just executed (HFO's last-action feature of the next observation); ``invalid_actions`` (A,)
   the agents whose action was malformed and so sent no command (see ``actions.sanitise``);
+  ``frame_limit`` / ``untouched_limit`` () bool: which rule made this OUT_OF_TIME (exactly one of
+  them when ``truncated``): HFO's frames-per-trial limit (a time limit: learners bootstrap through
+  it by default) or its untouched-ball rule (the ball left alone for ``untouched_time`` cycles, a
+  failure of play: learners treat it as terminal by default); a cycle where both rules fire counts
+  as the frame limit;
 * ``reward_terms`` {name: (A,)}; ``episode_stats`` {length, goals (A,), passes (A,), assists (A,),
   team_goals, last_touch (slot), goals_per_player (P,)} of the episode that just ended when done,
   else of the running one.
@@ -187,9 +192,12 @@ class SoccerEnv:
         reward = sum(terms.values()) if terms else jnp.zeros((self.num_agents,), jnp.float32)
         terminated = (status != IN_GAME) & (status != OUT_OF_TIME)
         truncated = status == OUT_OF_TIME
+        frame_limit, untouched_limit = referee.timeout_causes(state, params)
         obs = self.observe(new, params)
         info = self._info(new, status, obs, terms, ok, params)
         info["invalid_actions"] = invalid
+        info["frame_limit"] = truncated & frame_limit
+        info["untouched_limit"] = truncated & untouched_limit & ~frame_limit
         return obs, new, reward, terminated, truncated, info
 
     def _info(self, state, status, final_obs, terms, ok, params):

@@ -3,7 +3,8 @@
 The rollout is compiled and vmapped over (grid point, seed); each seed runs
 ``ceil(episodes / seeds)`` envs in parallel and counts every env's first episode, so at least
 ``episodes`` episodes are pooled over the seeds. The report (``eval.json``) has ``goal_rate`` and
-its Wilson 95 % interval ``goal_rate_ci95``, ``episodes``, HFO ``status_counts``, per-player
+its Wilson 95 % interval ``goal_rate_ci95``, ``episodes``, HFO ``status_counts`` (with
+``out_of_time_untouched``: how many of the OUT_OF_TIME ends were the untouched-ball rule), per-player
 goals / passes / assists, per-seed goal rates, and for defense scenarios
 ``defense_success_rate`` (= 1 - goal rate) with its interval. Targets apply to the point
 estimate ``goal_rate``.
@@ -110,6 +111,7 @@ def _report(cfg: C.Config, o: Dict[str, np.ndarray], point: Dict, trainer: Train
         "goal_rate": goals / n if n else float("nan"),
         "goal_rate_ci95": [lo, hi],
         "status_counts": {name: int((status == i).sum()) for i, name in enumerate(common.STATUS_NAMES)},
+        "out_of_time_untouched": int(o["untouched"][fin].sum()) if "untouched" in o else 0,
         "mean_return": float(o["return"][fin].mean()) if n else float("nan"),
         "mean_length": float(o["length"][fin].mean()) if n else float("nan"),
         "per_seed_goal_rate": per_seed,

@@ -39,7 +39,9 @@ GOLDEN = os.path.join(HERE, "data", "golden.json")
 STEPS = 48
 # info keys added after the digests were recorded: left out of the digest (their own tests check
 # them), so that everything the env returned before is still compared bit for bit
-ADDED_INFO_KEYS = ("invalid_actions",)
+ADDED_INFO_KEYS = ("invalid_actions", "frame_limit", "untouched_limit")
+# training metrics added after the digests were recorded, left out likewise
+ADDED_METRICS = ("out_of_time_untouched", "out_of_time_frame_limit")
 BATCH = 3
 
 # (case name, scenario, make() overrides): every named scenario with its defaults, every action
@@ -164,7 +166,7 @@ def training_digest(config: str, sets) -> str:
     n = cfg.train.total_env_steps // tr.chunk_env_steps
     for _ in range(n):
         runner, m = tr.batched("chunk")(runner, hp, tr.env_params)
-        metrics.append(m)
+        metrics.append({k: v for k, v in m.items() if k not in ADDED_METRICS})
     return digest((tr.batched("policy")(runner), metrics))
 
 

@@ -91,6 +91,30 @@ def test_double_vs_vanilla_targets_and_masked_bootstrap():
     assert float(td_targets(qt, qo, double=False, **a3)[0]) == pytest.approx(6.0)
 
 
+def test_default_bootstrap_through_the_frame_limit_only():
+    from jaxsoccer.algos import config as C
+    from jaxsoccer.algos import hparams as H
+    from jaxsoccer.algos.buffer import Batch
+
+    # rows: in play, terminated, frame-limit truncation, untouched-ball truncation
+    hp = H.from_config(C.Config())
+    batch = Batch(
+        obs=None,
+        action=None,
+        reward=None,
+        next_obs=None,
+        terminated=jnp.array([False, True, False, False]),
+        truncated=jnp.array([False, False, True, True]),
+        next_mask=None,
+        untouched=jnp.array([False, False, False, True]),
+    )
+    np.testing.assert_array_equal(np.asarray(common.not_end(batch, hp)), [1.0, 0.0, 1.0, 0.0])
+    both = hp.replace(bootstrap_on_untouched=jnp.float32(1.0))
+    np.testing.assert_array_equal(np.asarray(common.not_end(batch, both)), [1.0, 0.0, 1.0, 1.0])
+    papers = hp.replace(bootstrap_on_truncation=jnp.float32(0.0))  # every trial end terminal
+    np.testing.assert_array_equal(np.asarray(common.not_end(batch, papers)), [1.0, 0.0, 0.0, 0.0])
+
+
 def test_dueling_aggregation_and_network():
     v, a = jnp.array([[2.0]]), jnp.array([[1.0, 2.0, 6.0]])
     q = networks.dueling_aggregate(v, a)
@@ -152,6 +176,7 @@ def _row(n, value, t=0, term=False, obs_dim=1, next_value=None):
         truncated=jnp.zeros((n,), bool),
         next_mask=jnp.ones((n, 2), bool),
         t=jnp.full((n,), t, jnp.int32),
+        untouched=jnp.zeros((n,), bool),
     )
 
 
@@ -432,6 +457,7 @@ def test_policy_average_is_a_moving_average_of_the_online_parameters():
         terminated=jnp.zeros(16, bool),
         truncated=jnp.zeros(16, bool),
         next_mask=jnp.ones((16, 3), bool),
+        untouched=jnp.zeros(16, bool),
     )
     expect = ls.params
     for _ in range(3):

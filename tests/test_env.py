@@ -131,6 +131,33 @@ def test_time_limit_truncates_only():
     assert seen[5] == (OUT_OF_TIME, False, True) and all(x == (IN_GAME, False, False) for x in seen[:5])
 
 
+def _noop_until_out_of_time(frames, untouched, cycles):
+    env, params = jaxsoccer.make("1v0", frames_per_trial=frames, untouched_time=untouched)
+    o, s = env.reset(jax.random.PRNGKey(0), params)
+    step = jax.jit(env.step)
+    noop = jnp.asarray([env.action_spec.table.index((13, 0))], jnp.int32)
+    for t in range(cycles):
+        touched_before = int(s.untouched)
+        o, s, r, term, trunc, info = step(jax.random.PRNGKey(t), s, noop, params)
+        flags = (bool(info["frame_limit"]), bool(info["untouched_limit"]))
+        if bool(trunc):
+            return t, touched_before, flags
+        assert flags == (False, False), t
+    raise AssertionError("no OUT_OF_TIME")
+
+
+def test_out_of_time_says_which_rule_ended_the_trial():
+    # the untouched-ball rule alone (no frame limit): the ball is left alone for more than 3 cycles
+    t, before, flags = _noop_until_out_of_time(-1, 3, 50)
+    assert before == 4 and flags == (False, True), (t, before, flags)
+    # the frame limit alone
+    t, before, flags = _noop_until_out_of_time(5, -1, 10)
+    assert t == 5 and before == 5 and flags == (True, False)
+    # both rules on the same cycle (the ball untouched all along): counted as the frame limit
+    t, before, flags = _noop_until_out_of_time(5, 4, 10)
+    assert t == 5 and before == 5 and flags == (True, False)
+
+
 def test_action_repeat_holds_the_action_and_stops_at_the_trial_end():
     """action_repeat = 3: one step is three cycles of the same action with the step key split in
     three; rewards (and reward terms) sum over the cycles; a trial that ends on the second cycle

@@ -42,9 +42,10 @@ class Transition:
     reward: jax.Array  # () float32
     next_obs: jax.Array  # (*obs_shape) raw next observation (final_obs at an episode end)
     terminated: jax.Array  # () bool
-    truncated: jax.Array  # () bool
+    truncated: jax.Array  # () bool (OUT_OF_TIME by either rule)
     next_mask: jax.Array  # (n_actions,) bool legal actions in the next state (final mask at an end)
     t: jax.Array  # () int32 step of ``obs`` within its episode (0 = reset observation)
+    untouched: jax.Array  # () bool the truncation was HFO's untouched-ball rule, not its frame limit
     mask: jax.Array = None  # (n_actions,) bool legal actions at ``obs``; stored only when a learner needs it
 
 
@@ -59,6 +60,7 @@ class Batch:
     terminated: jax.Array
     truncated: jax.Array
     next_mask: jax.Array
+    untouched: jax.Array  # (B,) bool: the truncation is the untouched-ball rule (see Transition)
     discount: jax.Array = None  # (B,) gamma^m of an n-step sample; None (one-step): the learner's gamma
     mask: jax.Array = None  # (B, n_actions) legal actions at ``obs`` when the replay stores them
 
@@ -148,6 +150,7 @@ def _batch(obs_at, field, age, k: int, n: int, gamma, valid_at) -> Batch:
             terminated=field("terminated", 0),
             truncated=field("truncated", 0),
             next_mask=field("next_mask", 0),
+            untouched=field("untouched", 0),
             mask=mask,
         )
     reward, last, disc = _window(n, gamma, lambda j, name: field(name, j), valid_at)
@@ -160,6 +163,7 @@ def _batch(obs_at, field, age, k: int, n: int, gamma, valid_at) -> Batch:
         terminated=field("terminated", last),
         truncated=field("truncated", last),
         next_mask=field("next_mask", last),
+        untouched=field("untouched", last),
         discount=disc,
         mask=mask,
     )

@@ -90,3 +90,16 @@ def bootstrap_discount(hp, batch):
     """The discount of the bootstrap term: ``hp.gamma`` for one-step batches, the per-sample
     ``gamma^m`` of an n-step batch (``batch.discount``)."""
     return hp.gamma if batch.discount is None else batch.discount
+
+
+def truncation_bootstrap(hp, batch):
+    """Per sample, whether a truncated transition bootstraps (float 0/1): HFO's frame limit with
+    ``hp.bootstrap_on_truncation``, its untouched-ball rule with ``hp.bootstrap_on_untouched``."""
+    return jnp.where(batch.untouched, hp.bootstrap_on_untouched, hp.bootstrap_on_truncation)
+
+
+def not_end(batch, hp):
+    """1 where the target bootstraps: not terminated, and not truncated unless that truncation
+    bootstraps (:func:`truncation_bootstrap`)."""
+    trunc = batch.truncated.astype(jnp.float32)
+    return (1.0 - batch.terminated.astype(jnp.float32)) * (1.0 - (1.0 - truncation_bootstrap(hp, batch)) * trunc)

@@ -194,7 +194,16 @@ class AlgoConfig:
         _at_least(1),
         "n-step returns: rewards summed over up to n steps of a stream (stopping at an episode end) before bootstrapping with gamma^n; 1 = one-step TD",
     )
-    bootstrap_on_truncation: bool = _f(False, None, "bootstrap through OUT_OF_TIME (papers: false)")
+    bootstrap_on_truncation: bool = _f(
+        True,
+        None,
+        "bootstrap through an OUT_OF_TIME by HFO's frame limit (frames_per_trial), a time limit; the papers: false (every trial end terminal)",
+    )
+    bootstrap_on_untouched: bool = _f(
+        False,
+        None,
+        "bootstrap through an OUT_OF_TIME by HFO's untouched-ball rule (untouched_time); default false: the trial ends as a loss, like OUT_OF_BOUNDS",
+    )
     adam_eps: float = _f(1e-8, _positive)
     reward_scale: float = _f(
         1.0,
@@ -271,6 +280,7 @@ SWEEPABLE = (
     "algo.target_update_every",
     "algo.tau",
     "algo.bootstrap_on_truncation",
+    "algo.bootstrap_on_untouched",
     "algo.adam_eps",
     "algo.epsilon.start",
     "algo.epsilon.end",

@@ -178,8 +178,7 @@ class DDPG:
         """Critic step on the TD error, then actor step along (inverted) dQ/da; Polyak or hard targets."""
         a_next = jnp.clip(self.actor.apply(ls.actor_target, batch.next_obs), -1.0, 1.0)
         q_next = self.critic.apply(ls.critic_target, batch.next_obs, a_next)
-        not_end = (1.0 - batch.terminated.astype(jnp.float32)) * (1.0 - (1.0 - hp.bootstrap_on_truncation) * batch.truncated.astype(jnp.float32))
-        y = jax.lax.stop_gradient(batch.reward + common.bootstrap_discount(hp, batch) * not_end * q_next)
+        y = jax.lax.stop_gradient(batch.reward + common.bootstrap_discount(hp, batch) * common.not_end(batch, hp) * q_next)
 
         def critic_loss(cp):
             q = self.critic.apply(cp, batch.obs, batch.action)

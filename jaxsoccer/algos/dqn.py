@@ -17,8 +17,10 @@
   on no-op actions whose Q gap is below its update-to-update jitter; the average smooths that out.
   With ``algo.act_with_average`` the average also acts during training, so the replay holds the
   states the saved policy visits (its own deadlocks included) rather than the online one's.
-* ``bootstrap_on_truncation`` (traced 0/1): whether OUT_OF_TIME bootstraps; the papers treat every
-  trial end as terminal (0).
+* ``bootstrap_on_truncation`` / ``bootstrap_on_untouched`` (traced 0/1): whether an OUT_OF_TIME by
+  HFO's frame limit (default 1: a time limit) / by its untouched-ball rule (default 0: a failure
+  of play, terminal like OUT_OF_BOUNDS) bootstraps. The papers treat every trial end as terminal
+  (both 0).
 """
 
 from __future__ import annotations
@@ -55,7 +57,8 @@ def td_targets(q_next_target, q_next_online, reward, terminated, truncated, next
     discounted sum and ``gamma`` the per-sample ``gamma^m``).
 
     ``a*`` = legal argmax of the online net (double) or of the target net (vanilla). ``not_end``
-    is 0 on ``terminated`` and, unless ``bootstrap_on_truncation``, on ``truncated``.
+    is 0 on ``terminated`` and, unless ``bootstrap_on_truncation`` (a scalar or per sample), on
+    ``truncated``.
     """
     if double:
         a_star = common.masked_argmax(q_next_online, next_mask)
@@ -141,7 +144,7 @@ class DQN:
             batch.truncated,
             batch.next_mask,
             common.bootstrap_discount(hp, batch),
-            hp.bootstrap_on_truncation,
+            common.truncation_bootstrap(hp, batch),
             self.algo.double,
         )
         alpha = self.algo.advantage_learning

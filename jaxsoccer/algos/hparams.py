@@ -23,7 +23,8 @@ class HParams:
     huber_delta: jax.Array
     target_update_every: jax.Array  # int32, in gradient updates
     tau: jax.Array
-    bootstrap_on_truncation: jax.Array  # float32 0/1
+    bootstrap_on_truncation: jax.Array  # float32 0/1 (HFO's frame limit)
+    bootstrap_on_untouched: jax.Array  # float32 0/1 (HFO's untouched-ball rule)
     adam_eps: jax.Array
     eps_start: jax.Array
     eps_end: jax.Array
@@ -44,6 +45,7 @@ FIELD_OF = {
     "algo.target_update_every": "target_update_every",
     "algo.tau": "tau",
     "algo.bootstrap_on_truncation": "bootstrap_on_truncation",
+    "algo.bootstrap_on_untouched": "bootstrap_on_untouched",
     "algo.adam_eps": "adam_eps",
     "algo.epsilon.start": "eps_start",
     "algo.epsilon.end": "eps_end",

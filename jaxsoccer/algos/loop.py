@@ -160,6 +160,7 @@ class Trainer:
             truncated=jnp.zeros(lead, bool),
             next_mask=jnp.zeros(lead + (self.mask_dim,), bool),
             t=jnp.zeros(lead, jnp.int32),
+            untouched=jnp.zeros(lead, bool),
             mask=jnp.zeros(lead + (self.mask_dim,), bool) if self.stores_mask else None,
         )
 
@@ -204,6 +205,7 @@ class Trainer:
             "episodes": jnp.int32(0),
             "goals": jnp.int32(0),
             "status": jnp.zeros((common.NUM_STATUS,), jnp.int32),
+            "untouched": jnp.int32(0),
             "return_sum": jnp.float32(0),
             "length_sum": jnp.float32(0),
             "player_goals": jnp.zeros((A,), jnp.int32),
@@ -229,6 +231,7 @@ class Trainer:
         reward = reward.astype(jnp.float32)
         done = term | trunc
         status = info["status"].astype(jnp.int32)
+        untouched = _get(info, "untouched_limit", jnp.zeros((E,), bool))
         ones = jnp.ones((E, A, 1), bool)
         new_mask = info["action_mask"] if self.has_mask else ones
         final_mask = _get(info, "final_action_mask", new_mask) if self.has_mask else ones
@@ -242,6 +245,7 @@ class Trainer:
             truncated=bcast(trunc),
             next_mask=final_mask,
             t=bcast(runner.t),
+            untouched=bcast(untouched),
             mask=runner.mask if self.stores_mask else None,
         )
         buf = B.add(runner.buffer, jax.tree_util.tree_map(lambda x: x.reshape((E * A,) + x.shape[2:]), row))
@@ -267,6 +271,7 @@ class Trainer:
         add("episodes", jnp.sum(di))
         add("goals", jnp.sum(di * (status == common.GOAL)))
         add("status", jnp.sum(di[:, None] * jax.nn.one_hot(status, common.NUM_STATUS, dtype=jnp.int32), axis=0))
+        add("untouched", jnp.sum(untouched.astype(jnp.int32)))
         add("return_sum", jnp.sum(df * jnp.mean(ep_ret, axis=1)))
         add("length_sum", jnp.sum(df * length))
         for name, key in (("player_goals", "goals"), ("passes", "passes"), ("assists", "assists")):
@@ -350,6 +355,9 @@ class Trainer:
             m["actor_q"] = jnp.where(acc["updates"] > 0, acc["actor_q"] / upd, nan)
         for i, name in enumerate(common.STATUS_NAMES):
             m[f"status_{name}"] = acc["status"][i]
+        # OUT_OF_TIME by its two rules: the untouched-ball rule and (the rest) the frame limit
+        m["out_of_time_untouched"] = acc["untouched"]
+        m["out_of_time_frame_limit"] = acc["status"][common.STATUS_NAMES.index("OUT_OF_TIME")] - acc["untouched"]
         for name in ("player_goals", "passes", "assists"):
             for p in range(self.num_agents):
                 m[f"{name}_{p}"] = acc[name][p]
@@ -380,6 +388,7 @@ class Trainer:
     def evaluate(self, policy_params, key, env_params=None, num_envs: int = 100, max_steps: int = 10_000, epsilon: float = 0.0):
         """Greedy (or, with static ``epsilon`` > 0, epsilon-greedy) rollout of ``num_envs`` envs, each
         counted for its *first* episode only (so short episodes are not over-represented). Returns per-env arrays: ``finished`` (bool), ``status``,
+        ``untouched`` (an OUT_OF_TIME by the untouched-ball rule),
         ``return`` (mean over agents), ``length``, ``goals``/``passes``/``assists`` ``(num_envs, A)``."""
         env_params = self.env_params if env_params is None else env_params
         N, A = num_envs, self.num_agents
@@ -395,6 +404,7 @@ class Trainer:
             step=jnp.int32(0),
             finished=jnp.zeros((N,), bool),
             status=jnp.zeros((N,), jnp.int32),
+            untouched=jnp.zeros((N,), bool),
             ret=jnp.zeros((N, A), jnp.float32),
             out_ret=jnp.zeros((N,), jnp.float32),
             length=jnp.zeros((N,), jnp.int32),
@@ -429,6 +439,7 @@ class Trainer:
                 mask=info["action_mask"] if self.has_mask else c["mask"],
                 finished=c["finished"] | done,
                 status=jnp.where(new, info["status"].astype(jnp.int32), c["status"]),
+                untouched=jnp.where(new, _get(info, "untouched_limit", jnp.zeros((N,), bool)), c["untouched"]),
                 out_ret=jnp.where(new, jnp.mean(ret, axis=1), c["out_ret"]),
                 ret=ret,
                 length=jnp.where(new, _get(stats, "length", c["step"] + 1).astype(jnp.int32), c["length"]),
@@ -441,6 +452,7 @@ class Trainer:
         return {
             "finished": c["finished"],
             "status": c["status"],
+            "untouched": c["untouched"],
             "return": c["out_ret"],
             "length": c["length"],
             "goals": c["goals"],

@@ -120,6 +120,17 @@ def _trial_start_fields(w, layout: Layout) -> dict:
     )
 
 
+def timeout_causes(state: EnvState, params: EnvParams):
+    """The two rules behind HFO's OUT_OF_TIME, as () bools for the cycle after ``state``: the
+    frame limit (the trial's cycle count exceeds ``frames_per_trial``, a time limit) and the
+    untouched-ball rule (nobody had the ball within the kickable area for more than
+    ``untouched_time`` cycles, a failure of play). Both may hold at once. The status is
+    OUT_OF_TIME when either holds and no earlier rule (goal, out of bounds, capture) fired."""
+    U = jnp.asarray(params.untouched_time)
+    F = jnp.asarray(params.frames_per_trial)
+    return (F > 0) & (state.trial_time + 1 > F), (U > 0) & (state.untouched > U)
+
+
 def analyse(state: EnvState, world: ph.World, params: EnvParams, layout: Layout):
     """The referee's analysis after a physics step that produced ``world`` (spec 1.3).
 
@@ -134,9 +145,8 @@ def analyse(state: EnvState, world: ph.World, params: EnvParams, layout: Layout)
     oob = ~in_hfo_area(b_prev)
     captured_take = state.take_time >= 2
     trial_time = state.trial_time + 1
-    U = jnp.asarray(params.untouched_time)
-    F = jnp.asarray(params.frames_per_trial)
-    timeout = ((U > 0) & (state.untouched > U)) | ((F > 0) & (trial_time > F))
+    frame_limit, untouched_limit = timeout_causes(state, params)
+    timeout = frame_limit | untouched_limit
 
     # in-game scan: offense in slot order, then defense; the first defender in range stops it
     P = layout.num_players

@@ -177,9 +177,18 @@ class _Compiled:
             status = jnp.int32(0)
             ok = state.last_action_ok
             terms = {n: jnp.zeros((env.num_agents,), jnp.float32) for n in _term_names(env)}
+            limits = (jnp.asarray(False), jnp.asarray(False))
         else:
             status, ok, terms = info["status"], info["last_action_ok"], info["reward_terms"]
-        return {"status": status, "action_mask": mask, "last_action_ok": ok, "reward_terms": {n: jnp.asarray(v, jnp.float32) for n, v in terms.items()}}
+            limits = (info["frame_limit"], info["untouched_limit"])
+        return {
+            "status": status,
+            "action_mask": mask,
+            "last_action_ok": ok,
+            "reward_terms": {n: jnp.asarray(v, jnp.float32) for n, v in terms.items()},
+            "frame_limit": limits[0],
+            "untouched_limit": limits[1],
+        }
 
 
 def _term_names(env):
@@ -286,6 +295,8 @@ class JaxSoccerGymEnv(_Adapter, gymnasium.Env):
             "action_mask": np.array(info["action_mask"][0] if sq else info["action_mask"], dtype=bool),
             "last_action_ok": bool(info["last_action_ok"][0]) if sq else np.array(info["last_action_ok"], bool),
             "reward_terms": {n: (float(v[0]) if sq else np.array(v, np.float32)) for n, v in info["reward_terms"].items()},
+            "frame_limit": bool(info["frame_limit"]),
+            "untouched_limit": bool(info["untouched_limit"]),
         }
         if not sq:
             out["agent_rewards"] = np.zeros(self.num_agents, np.float32) if reward is None else np.array(reward, np.float32)
@@ -454,6 +465,8 @@ class JaxSoccerVectorEnv(_Adapter, gymnasium.vector.VectorEnv):
             "action_mask": np.asarray(info["action_mask"][:, 0] if sq else info["action_mask"], bool),
             "last_action_ok": np.asarray(info["last_action_ok"][:, 0] if sq else info["last_action_ok"], bool),
             "reward_terms": {n: (np.asarray(v[:, 0], np.float64) if sq else np.asarray(v, np.float32)) for n, v in info["reward_terms"].items()},
+            "frame_limit": np.asarray(info["frame_limit"], bool),
+            "untouched_limit": np.asarray(info["untouched_limit"], bool),
         }
         return _batch_info(out, mask)
 
