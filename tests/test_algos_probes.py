@@ -280,3 +280,30 @@ def test_ddpg_discrete_form_over_probes():
                 v = float(tr.learner.q_values(critic, obs[:, 0], out)[0])
                 assert abs(v - qs[st, best]) < 0.2, (name, seed, st, v, qs[st, best])
     assert np.all(m["episode_return"][names.index("masked")] == 1.0)  # illegal action never executed
+
+
+def test_pqn_recovers_q_values_on_probes():
+    cfg = C.from_dict(
+        {
+            "env": {"scenario": "probe/two_step", "overrides": {"num_agents": 2}},
+            "algo": {
+                "name": "pqn",
+                "lr": 3e-3,
+                "gamma": GAMMA,
+                "learning_starts": 0,
+                "loss": "mse",
+                "network": {"hidden": [32, 32]},
+                "epsilon": {"schedule": "linear", "start": 1.0, "end": 0.2, "steps": 2000},
+                "pqn": {"lam": 0.65, "rollout_steps": 8, "epochs": 2, "minibatches": 4},
+            },
+            "train": {"num_envs": 8, "total_env_steps": 16000, "chunk_env_steps": 4000, "seeds": 2},
+        }
+    )
+    names = ("constant_reward", "obs_reward", "two_step", "action_reward", "obs_action", "masked", "endless", "endless")
+    bootstrap = (0.0,) * 7 + (1.0,)
+    tr, runner, m = _train_probes(cfg, names, bootstrap)
+    assert runner.buffer is None  # no replay
+    _check_q_values(tr, runner, list(names), bootstrap)
+    i = names.index("masked")
+    assert np.all(m["episode_return"][i] == 1.0)  # the illegal action is never taken
+    assert int(np.asarray(m["updates"]).sum()) > 0

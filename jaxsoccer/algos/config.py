@@ -117,6 +117,7 @@ class NetworkConfig:
     activation: str = _f("relu", lambda v: None if v in ACTIVATIONS else f"one of {ACTIVATIONS}")
     init: str = _f("lecun", lambda v: None if v in INITS else f"one of {INITS}", "kernel init (seed 004: he)")
     torso: str = _f("mlp", None, "name of a registered torso (jaxsoccer.algos.networks.register_torso)")
+    layer_norm: Optional[bool] = _f(None, None, "LayerNorm after each hidden Dense layer (before the activation); null = on for pqn, off otherwise")
 
 
 @dataclass(frozen=True)
@@ -149,10 +150,22 @@ class SuccessReplayConfig:
 
 
 @dataclass(frozen=True)
+class PQNConfig:
+    """PQN (Gallici et al., ICLR 2025): on-policy Q(lambda) over a rollout of every env, no replay
+    and no target network; each iteration collects ``rollout_steps`` vectorised steps, then runs
+    ``epochs`` passes over the ``rollout_steps * num_envs * agents`` samples in ``minibatches``."""
+
+    lam: float = _f(0.65, _unit, "lambda of the Q(lambda) returns (0: one-step Q-learning targets, 1: Monte Carlo)")
+    rollout_steps: int = _f(32, _at_least(1), "vectorised env steps per rollout")
+    epochs: int = _f(2, _at_least(1), "passes over each rollout")
+    minibatches: int = _f(8, _at_least(1), "minibatches per pass (the rollout's samples split evenly)")
+
+
+@dataclass(frozen=True)
 class AlgoConfig:
     """Learner settings. ``name`` picks DQN (with double/dueling flags) or DDPG (three forms)."""
 
-    name: str = _f("dqn", lambda v: None if v in ("dqn", "ddpg") else "one of ('dqn', 'ddpg')")
+    name: str = _f("dqn", lambda v: None if v in ("dqn", "ddpg", "pqn") else "one of ('dqn', 'ddpg', 'pqn')")
     gamma: float = _f(0.99, _unit)
     lr: float = _f(1e-4, _positive, "DQN learning rate (Adam)")
     lr_end: Optional[float] = _f(
@@ -213,6 +226,7 @@ class AlgoConfig:
     network: NetworkConfig = NetworkConfig()
     epsilon: EpsilonConfig = EpsilonConfig()
     success_replay: SuccessReplayConfig = SuccessReplayConfig()
+    pqn: PQNConfig = PQNConfig()
     # DDPG
     form: str = _f(
         "auto",
@@ -290,6 +304,7 @@ SWEEPABLE = (
     "algo.critic_lr",
     "algo.noise.sigma",
     "algo.noise.theta",
+    "algo.pqn.lam",
 )
 
 
@@ -433,8 +448,17 @@ def _cross_checks(cfg: Config):
         raise ConfigError(f"algo.policy_average: got {a.policy_average!r}, allowed: 0 when algo.name is {a.name!r} (it is a DQN option)")
     if a.act_with_average and not a.policy_average > 0:
         raise ConfigError(f"algo.act_with_average: got {a.act_with_average!r}, allowed: false unless algo.policy_average > 0 (got {a.policy_average!r})")
-    if a.name == "dqn" and a.form != "auto":
-        raise ConfigError(f"algo.form: got {a.form!r}, allowed: 'auto' when algo.name is 'dqn'")
+    if a.name in ("dqn", "pqn") and a.form != "auto":
+        raise ConfigError(f"algo.form: got {a.form!r}, allowed: 'auto' when algo.name is {a.name!r}")
+    if a.name == "pqn":
+        for flag, bad in (("double", a.double), ("dueling", a.dueling), ("success_replay.enabled", a.success_replay.enabled), ("n_step", a.n_step != 1)):
+            if bad:
+                raise ConfigError(f"algo.{flag}: got {get_path(a, flag)!r}, allowed: its default when algo.name is 'pqn' (no replay, no target network)")
+        samples = t.num_envs * a.pqn.rollout_steps
+        if samples % a.pqn.minibatches:
+            raise ConfigError(
+                f"algo.pqn.minibatches: got {a.pqn.minibatches!r}, allowed: a divisor of train.num_envs x algo.pqn.rollout_steps ({samples}) so the rollout splits evenly"
+            )
     # every sweep point must be a valid config
     for point in sweep_points(cfg):
         raw = to_dict(cfg)

@@ -34,6 +34,7 @@ class HParams:
     critic_lr: jax.Array
     noise_sigma: jax.Array
     noise_theta: jax.Array
+    pqn_lambda: jax.Array
 
 
 # dotted config key -> HParams field
@@ -55,6 +56,7 @@ FIELD_OF = {
     "algo.critic_lr": "critic_lr",
     "algo.noise.sigma": "noise_sigma",
     "algo.noise.theta": "noise_theta",
+    "algo.pqn.lam": "pqn_lambda",
 }
 assert set(FIELD_OF) == set(C.SWEEPABLE)
 

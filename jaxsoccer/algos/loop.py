@@ -48,6 +48,7 @@ from jaxsoccer.algos import hparams as H
 from jaxsoccer.algos.compiled import Compiled
 from jaxsoccer.algos.ddpg import DDPG
 from jaxsoccer.algos.dqn import DQN
+from jaxsoccer.algos.pqn import PQN, Rollout
 from jaxsoccer.game import spaces
 from jaxsoccer.util import parallel
 from jaxsoccer.util.xla import compiler_options
@@ -86,22 +87,24 @@ class Trainer:
         self.action_space = self.env.action_space(self.env_params)
         self._probe_env()
         clip = H.clipping_enabled(cfg)
-        if a.name == "dqn":
+        if a.name in ("dqn", "pqn"):
             if not isinstance(self.action_space, spaces.Discrete):
                 raise ValueError(
-                    f"algo.name 'dqn' needs a discrete action space; scenario {cfg.env.scenario!r} has {self.action_space!r} (use algo.name: ddpg)"
+                    f"algo.name {a.name!r} needs a discrete action space; scenario {cfg.env.scenario!r} has {self.action_space!r} (use algo.name: ddpg)"
                 )
-            self.learner = DQN(a, self.action_space.n, self.obs_shape, clip)
+            self.learner = (DQN if a.name == "dqn" else PQN)(a, self.action_space.n, self.obs_shape, clip)
         else:
             self.learner = DDPG(a, self.action_space, self.obs_shape, clip)
+        self.on_policy = a.name == "pqn"  # rollouts instead of a replay (see _rollout_iteration)
         # loop sizes
-        self.steps_per_iter = self.E * a.train_every
+        self.steps_per_iter = self.E * (a.pqn.rollout_steps if self.on_policy else a.train_every)
+        updates_per_iter = self.learner.updates_per_iteration if self.on_policy else a.gradient_steps
         self.iters_per_chunk = max(1, math.ceil(t.chunk_env_steps / self.steps_per_iter))
         self.chunk_env_steps = self.iters_per_chunk * self.steps_per_iter
         self.num_chunks = max(1, math.ceil(t.total_env_steps / self.chunk_env_steps))
         self.total_env_steps = self.num_chunks * self.chunk_env_steps
         # gradient updates of the whole run (after learning_starts): the horizon of algo.lr_end
-        self.learner.lr_decay_updates = max(1, (self.total_env_steps - a.learning_starts) // self.steps_per_iter * a.gradient_steps)
+        self.learner.lr_decay_updates = max(1, (self.total_env_steps - a.learning_starts) // self.steps_per_iter * updates_per_iter)
         # the replay keeps the legal mask of each observation only for advantage learning's max
         self.stores_mask = a.name == "dqn" and a.advantage_learning > 0
         self.streams = self.E * self.num_agents
@@ -170,7 +173,7 @@ class Trainer:
         k_env, k_learn, k_run = jax.random.split(key, 3)
         obs, env_state = jax.vmap(self.env.reset, in_axes=(0, None))(jax.random.split(k_env, self.E), env_params)
         ls = self.learner.init(k_learn, hp)
-        buf = B.init(self._example_row((self.streams,)), self.buffer_rows)
+        buf = None if self.on_policy else B.init(self._example_row((self.streams,)), self.buffer_rows)
         suc = B.success_init(self._example_row((self.E, self.num_agents)), self.success_rows) if self.success_rows else None
         return RunnerState(
             env_state=env_state,
@@ -223,6 +226,12 @@ class Trainer:
 
     def env_step(self, runner: RunnerState, keys, hp, env_params, acc):
         """One step of all envs: act, step, store, update stacks and episode statistics."""
+        runner, acc, _ = self._env_step(runner, keys, hp, env_params, acc)
+        return runner, acc
+
+    def _env_step(self, runner: RunnerState, keys, hp, env_params, acc):
+        """:meth:`env_step`, also returning the step's transitions ``(E, A, ...)`` (the replay, when
+        there is one, has them already)."""
         E, A = self.E, self.num_agents
         act_key, env_keys = keys[0], keys[1:]
         env_action, stored, noise, eps = self.learner.act(runner.learner, hp, runner.stack, runner.mask, act_key, runner.env_steps, runner.noise)
@@ -248,7 +257,7 @@ class Trainer:
             untouched=bcast(untouched),
             mask=runner.mask if self.stores_mask else None,
         )
-        buf = B.add(runner.buffer, jax.tree_util.tree_map(lambda x: x.reshape((E * A,) + x.shape[2:]), row))
+        buf = None if runner.buffer is None else B.add(runner.buffer, jax.tree_util.tree_map(lambda x: x.reshape((E * A,) + x.shape[2:]), row))
         suc = runner.success
         if suc is not None:
             # offense: an episode succeeds with a GOAL; defense: with any end but a goal conceded
@@ -290,7 +299,7 @@ class Trainer:
             success=suc,
             env_steps=runner.env_steps + E,
         )
-        return runner, acc
+        return runner, acc, row
 
     def update_step(self, runner: RunnerState, keys, hp, acc):
         """One (masked until ``learning_starts``) gradient update from the replay."""
@@ -308,7 +317,42 @@ class Trainer:
             acc[k] = acc[k] + jnp.where(ready, info[k], 0.0).astype(jnp.float32)
         return runner.replace(learner=ls), acc
 
+    def _rollout_iteration(self, hp, env_params, carry, _):
+        """On-policy (PQN): ``rollout_steps`` env steps, then the learner's update on the rollout."""
+        runner, acc = carry
+        E, T = self.E, self.cfg.algo.pqn.rollout_steps
+        key, sub = jax.random.split(runner.key)
+        keys = jax.random.split(sub, T * (E + 1) + 1)
+        step_keys = keys[: T * (E + 1)].reshape((T, E + 1) + keys.shape[1:])
+        runner = runner.replace(key=key)
+
+        def one_step(c, k):
+            stack = c[0].stack
+            r, a, row = self._env_step(c[0], k, hp, env_params, c[1])
+            return (r, a), (stack, row)
+
+        (runner, acc), (stacks, rows) = jax.lax.scan(one_step, (runner, acc), step_keys)
+        ro = Rollout(
+            stack=stacks,
+            action=rows.action,
+            reward=rows.reward,
+            next_obs=rows.next_obs,
+            next_mask=rows.next_mask,
+            terminated=rows.terminated,
+            truncated=rows.truncated,
+            untouched=rows.untouched,
+        )
+        new_ls, info = self.learner.update(runner.learner, hp, ro, keys[-1])
+        ready = runner.env_steps >= self.cfg.algo.learning_starts
+        acc = dict(acc)
+        acc["updates"] = acc["updates"] + jnp.where(ready, self.learner.updates_per_iteration, 0).astype(jnp.int32)
+        for k in info:
+            acc[k] = acc[k] + jnp.where(ready, info[k], 0.0).astype(jnp.float32)
+        return (runner.replace(learner=common.tree_where(ready, new_ls, runner.learner)), acc), None
+
     def _iteration(self, hp, env_params, carry, _):
+        if self.on_policy:
+            return self._rollout_iteration(hp, env_params, carry, _)
         runner, acc = carry
         E, te, gs = self.E, self.cfg.algo.train_every, self.cfg.algo.gradient_steps
         key, sub = jax.random.split(runner.key)

@@ -179,12 +179,16 @@ class MLP(nn.Module):
     hidden: Sequence[int]
     act: str = "relu"
     kinit: str = "lecun"
+    layer_norm: bool = False  # LayerNorm between each Dense layer and its activation (PQN)
 
     @nn.compact
     def __call__(self, x):
         f = activation(self.act)
         for i, h in enumerate(self.hidden):
-            x = f(nn.Dense(h, kernel_init=kernel_init(self.kinit), name=f"dense_{i}")(x))
+            x = nn.Dense(h, kernel_init=kernel_init(self.kinit), name=f"dense_{i}")(x)
+            if self.layer_norm:
+                x = nn.LayerNorm(name=f"norm_{i}")(x)
+            x = f(x)
         return x
 
 
@@ -204,11 +208,12 @@ class QNetwork(nn.Module):
     act: str = "relu"
     kinit: str = "lecun"
     torso: str = "mlp"
+    layer_norm: bool = False
 
     @nn.compact
     def __call__(self, x):
         h = make_torso(self.torso, self.input_ndim, self.act, self.kinit)(x)
-        h = MLP(tuple(self.hidden), self.act, self.kinit, name="mlp")(h)
+        h = MLP(tuple(self.hidden), self.act, self.kinit, self.layer_norm, name="mlp")(h)
         if not self.dueling:
             return nn.Dense(self.num_actions, kernel_init=kernel_init(self.kinit), name="q")(h)
         v = MLP(tuple(self.dueling_hidden), self.act, self.kinit, name="value_mlp")(h)
@@ -262,9 +267,11 @@ class Critic(nn.Module):
         return nn.Dense(1, kernel_init=_small_uniform, name="q")(h)[..., 0]
 
 
-def q_network_from_config(net, num_actions: int, input_ndim: int, dueling: bool) -> QNetwork:
-    """A :class:`QNetwork` from a ``NetworkConfig``."""
+def q_network_from_config(net, num_actions: int, input_ndim: int, dueling: bool, layer_norm: bool = False) -> QNetwork:
+    """A :class:`QNetwork` from a ``NetworkConfig`` (``layer_norm``: its value when the config
+    leaves it null)."""
     return QNetwork(
+        layer_norm=layer_norm if net.layer_norm is None else bool(net.layer_norm),
         num_actions=num_actions,
         input_ndim=input_ndim,
         hidden=tuple(net.hidden),
