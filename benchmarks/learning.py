@@ -46,6 +46,7 @@ CONFIGS = {
         ("goal_rate", 0.80),
     ),
     "pddpg_1v0": ("P-DDPG (low-level DASH/TURN/TACKLE/KICK), 1v0", "Hausknecht & Stone: scores reliably", ("1v0", "goal"), None),
+    "pqn_1v0": ("PQN (LayerNorm MLP, Q(lambda), 2048 envs), 1v0, seed 002 actions", "seed 002 (DQN): 98.45 %", ("1v0", "goal"), ("goal_rate", 0.95)),
 }
 
 

@@ -1,6 +1,8 @@
 """End-to-end training throughput: env steps/s and gradient updates/s of the compiled training
 loop (environment steps, replay, updates, target updates in one program), for DQN, Dueling Double
-DQN and DDPG on 1v0 at 1 and 8 seeds (and the seeds-scaling curve of DQN), compile time apart.
+DQN, DDPG (``configs/dqn_1v0.yaml``'s loop: 32 envs, 4 updates per step) and PQN
+(``configs/pqn_1v0.yaml``: rollouts of 2048 envs) on 1v0 at 1 and 8 seeds (and the seeds-scaling
+curve of DQN), compile time apart.
 
     python -m benchmarks.train_throughput [--quick]
 
@@ -27,7 +29,9 @@ VARIANTS = {
     "dqn": ["algo.name=dqn"],
     "dueling_ddqn": ["algo.name=dqn", "algo.double=true", "algo.dueling=true", "algo.network.dueling_hidden=[64]"],
     "ddpg": ["algo.name=ddpg", "env.overrides.actions=move_kick", "algo.actor.hidden=[128,64]", "algo.critic.hidden=[128,64]"],
+    "pqn": [],
 }
+CONFIG_OF = {"pqn": "pqn_1v0.yaml"}  # the others: dqn_1v0.yaml
 
 
 def measure(variant, seeds, chunk_steps, reps):
@@ -37,7 +41,7 @@ def measure(variant, seeds, chunk_steps, reps):
         f"train.total_env_steps={chunk_steps * (reps + 2)}",
         "algo.learning_starts=0",
     ]
-    cfg = load_config(os.path.join(ROOT, "configs", "dqn_1v0.yaml"), sets)
+    cfg = load_config(os.path.join(ROOT, "configs", CONFIG_OF.get(variant, "dqn_1v0.yaml")), sets)
     trainer = make_train(cfg)
     S = seeds
     keys = jax.random.split(jax.random.PRNGKey(0), S)[None]  # (grid point, seed, 2)
@@ -58,7 +62,8 @@ def measure(variant, seeds, chunk_steps, reps):
         times.append(time.perf_counter() - t0)
     med = statistics.median(times)
     env_steps = trainer.chunk_env_steps * S
-    updates = trainer.iters_per_chunk * cfg.algo.gradient_steps * S  # learning_starts = 0: every iteration updates
+    per_iter = trainer.learner.updates_per_iteration if trainer.on_policy else cfg.algo.gradient_steps
+    updates = trainer.iters_per_chunk * per_iter * S  # learning_starts = 0: every iteration updates
     row = dict(
         variant=variant,
         seeds=S,
@@ -87,6 +92,7 @@ def main(argv=None):
     rows = []
     if a.quick:
         rows.append(measure("dqn", 1, 8192, 3))
+        rows.append(measure("pqn", 1, 65536, 3))
     else:
         for v in VARIANTS:
             for s in (1, 8):

@@ -3,6 +3,8 @@ the spaces and fixed info keys; terminal semantics and autoreset; determinism; v
 
 A representative subset runs by default; the full matrix is marked slow."""
 
+import functools
+
 import chex
 import jax
 import jax.numpy as jnp
@@ -131,10 +133,16 @@ def test_time_limit_truncates_only():
     assert seen[5] == (OUT_OF_TIME, False, True) and all(x == (IN_GAME, False, False) for x in seen[:5])
 
 
+@functools.lru_cache(maxsize=None)
+def _env_1v0_jitted():
+    env, _ = jaxsoccer.make("1v0")
+    return env, jax.jit(env.step)
+
+
 def _noop_until_out_of_time(frames, untouched, cycles):
-    env, params = jaxsoccer.make("1v0", frames_per_trial=frames, untouched_time=untouched)
+    env, step = _env_1v0_jitted()  # one compile: the limits are traced parameters
+    params = env.default_params(frames_per_trial=frames, untouched_time=untouched)
     o, s = env.reset(jax.random.PRNGKey(0), params)
-    step = jax.jit(env.step)
     noop = jnp.asarray([env.action_spec.table.index((13, 0))], jnp.int32)
     for t in range(cycles):
         touched_before = int(s.untouched)

@@ -51,7 +51,7 @@ from jaxsoccer.algos.dqn import DQN
 from jaxsoccer.algos.pqn import PQN, Rollout
 from jaxsoccer.game import spaces
 from jaxsoccer.util import parallel
-from jaxsoccer.util.xla import compiler_options
+from jaxsoccer.util.xla import compiler_options, dot_only_library_fusions
 
 
 @struct.dataclass
@@ -513,6 +513,8 @@ class Trainer:
         ``shard``: how to split the batch over the local devices (``"auto"``/``True``, ``"envs"``,
         ``"off"``/``False``; default ``JAXSOCCER_SHARD``, see :func:`jaxsoccer.util.parallel.shard_setting`)."""
         opts = compiler_options()
+        if getattr(self.learner.net, "layer_norm", False):
+            opts.update(dot_only_library_fusions())
         shard = parallel.shard_setting(shard)
         ck = (name, tuple(sorted(static.items())), self.num_chunks if name.startswith("train") else None, tuple(sorted(opts.items())), shard)
         if ck in self._jit_cache:
