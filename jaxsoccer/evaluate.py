@@ -6,8 +6,15 @@ The rollout is compiled and vmapped over (grid point, seed); each seed runs
 its Wilson 95 % interval ``goal_rate_ci95``, ``episodes``, HFO ``status_counts`` (with
 ``out_of_time_untouched``: how many of the OUT_OF_TIME ends were the untouched-ball rule), per-player
 goals / passes / assists, per-seed goal rates, and for defense scenarios
-``defense_success_rate`` (= 1 - goal rate) with its interval. Targets apply to the point
-estimate ``goal_rate``.
+``defense_success_rate`` with its interval. An episode still running at ``eval_max_steps``
+counts as a failure (``unfinished_episodes``; IN_GAME in ``status_counts``). Beside the pooled
+Wilson interval (which speaks of the trained policies at hand) ``goal_rate_across_seeds`` gives
+the mean of the per-seed rates with its Student-t interval (the uncertainty of a claim about the
+algorithm; needs >= 2 seeds). Targets apply to the point estimate ``goal_rate``.
+
+``python -m jaxsoccer.evaluate --compare RUN_A RUN_B [--output PATH]`` tests two evaluated runs
+against each other (two-sided Mann-Whitney U and Welch's t-test, on per-episode outcomes and on
+per-seed rates; scipy.stats) and writes the result as JSON.
 """
 
 from __future__ import annotations
@@ -28,7 +35,7 @@ from jaxsoccer.algos import config as C
 from jaxsoccer.algos.loop import Trainer, make_train
 from jaxsoccer.util import checkpoint, compile_cache
 from jaxsoccer.util.memory import MEMORY_SHARE, machine_memory_bytes, tree_bytes
-from jaxsoccer.util.stats import wilson_interval
+from jaxsoccer.util.stats import across_seeds, compare_samples, wilson_interval
 
 EVAL_KEY_OFFSET = 1_000_003  # evaluation keys never coincide with training keys
 
@@ -96,25 +103,32 @@ def evaluate_policy(trainer: Trainer, policy, episodes: int, seed: int, points: 
 
 def _report(cfg: C.Config, o: Dict[str, np.ndarray], point: Dict, trainer: Trainer) -> Dict:
     fin = o["finished"].astype(bool)  # (S, N)
-    n = int(fin.sum())
-
-    status = o["status"][fin]
-    goals = int((status == common.GOAL).sum())
-    lo, hi = wilson_interval(goals, n)
-    per_seed = [float(((o["status"][s] == common.GOAL) & fin[s]).sum() / max(1, fin[s].sum())) for s in range(fin.shape[0])]
+    n_all, n = int(fin.size), int(fin.sum())
+    # an episode still running at eval_max_steps counts as a failure (IN_GAME in status_counts)
+    status_all = np.where(fin, o["status"], common.STATUS_NAMES.index("IN_GAME"))
+    goal = fin & (o["status"] == common.GOAL)  # (S, N)
+    success = goal if not cfg.env.is_defense else fin & (o["status"] != common.GOAL)
+    goals = int(goal.sum())
+    lo, hi = wilson_interval(goals, n_all)
+    per_seed = [float(goal[s].mean()) for s in range(fin.shape[0])]
     rep = {
         "scenario": cfg.env.scenario,
         "algo": cfg.algo.name,
-        "episodes": n,
-        "unfinished_episodes": int((~fin).sum()),
+        "episodes": n_all,
+        "finished_episodes": n,
+        "unfinished_episodes": n_all - n,
+        "unfinished_count_as": "failures (no goal; for defense, not defended)",
         "seeds": int(fin.shape[0]),
-        "goal_rate": goals / n if n else float("nan"),
+        "goal_rate": goals / n_all if n_all else float("nan"),
         "goal_rate_ci95": [lo, hi],
-        "status_counts": {name: int((status == i).sum()) for i, name in enumerate(common.STATUS_NAMES)},
+        "goal_rate_across_seeds": across_seeds(per_seed),
+        "status_counts": {name: int((status_all == i).sum()) for i, name in enumerate(common.STATUS_NAMES)},
         "out_of_time_untouched": int(o["untouched"][fin].sum()) if "untouched" in o else 0,
         "mean_return": float(o["return"][fin].mean()) if n else float("nan"),
         "mean_length": float(o["length"][fin].mean()) if n else float("nan"),
         "per_seed_goal_rate": per_seed,
+        # per episode (seed-major): 1 = success (a goal; defense: defended), 0 = not; for --compare
+        "per_seed_success": [[int(x) for x in row] for row in success],
         "players": [],
     }
     for p in range(trainer.num_agents):
@@ -125,8 +139,10 @@ def _report(cfg: C.Config, o: Dict[str, np.ndarray], point: Dict, trainer: Train
             row[f"{name}_per_episode"] = tot / n if n else float("nan")
         rep["players"].append(row)
     if cfg.env.is_defense:
-        rep["defense_success_rate"] = 1.0 - rep["goal_rate"] if n else float("nan")
-        rep["defense_success_rate_ci95"] = [1.0 - hi, 1.0 - lo]
+        ok = int(success.sum())
+        rep["defense_success_rate"] = ok / n_all if n_all else float("nan")
+        rep["defense_success_rate_ci95"] = list(wilson_interval(ok, n_all))
+        rep["defense_success_rate_across_seeds"] = across_seeds([float(success[s].mean()) for s in range(fin.shape[0])])
     if point:
         rep["hparams"] = dict(point)
     return rep
@@ -166,7 +182,7 @@ def write_report(path: str, report: Dict) -> None:
 def unfinished_warning(report: Dict, cfg: C.Config) -> Optional[str]:
     """A message when no evaluation episode finished (the goal rate is then NaN), else None."""
     reps = report["sweep"] if "sweep" in report else [report]
-    if all(r["episodes"] > 0 for r in reps):
+    if all(r["finished_episodes"] > 0 for r in reps):
         return None
     return (
         f"no evaluation episode finished within train.eval_max_steps = {cfg.train.eval_max_steps} steps, so there is no goal rate; "
@@ -189,17 +205,71 @@ def summary_line(report: Dict) -> str:
     return "\n".join(parts)
 
 
+def _eval_report(run: str) -> Dict:
+    path = run if run.endswith(".json") else os.path.join(run, "eval.json")
+    try:
+        with open(path, "r", encoding="utf-8") as fh:
+            rep = json.load(fh)
+    except (OSError, ValueError) as e:
+        raise ValueError(f"cannot read {path}: {e} (evaluate the run first: python -m jaxsoccer.evaluate --run {run})") from None
+    if "sweep" in rep:
+        raise ValueError(f"{path} holds a sweep of {len(rep['sweep'])} grid points; --compare needs runs of one grid point each")
+    if "per_seed_success" not in rep:
+        raise ValueError(f"{path} has no per-episode outcomes (written by an older jaxsoccer); re-evaluate: python -m jaxsoccer.evaluate --run {run}")
+    return rep
+
+
+def compare_runs(run_a: str, run_b: str) -> Dict:
+    """Two-sided Mann-Whitney U and Welch's t-test of run A against run B, on the per-episode
+    outcomes (1 = success: a goal, or for defense a trial not lost; unfinished = 0) pooled over
+    seeds, and on the per-seed success rates (the test of a claim about the algorithms; it needs
+    >= 2 seeds per run)."""
+    a, b = _eval_report(run_a), _eval_report(run_b)
+    if a["scenario"] != b["scenario"]:
+        raise ValueError(f"the runs evaluate different scenarios: {a['scenario']!r} and {b['scenario']!r}")
+    rate = lambda r: [sum(x) / len(x) for x in r["per_seed_success"]]
+    flat = lambda r: [v for x in r["per_seed_success"] for v in x]
+    return {
+        "run_a": run_a,
+        "run_b": run_b,
+        "scenario": a["scenario"],
+        "success": "defended (not a goal conceded)" if "defense_success_rate" in a else "goal",
+        "per_episode": compare_samples(flat(a), flat(b)),
+        "per_seed": compare_samples(rate(a), rate(b)),
+        "across_seeds_a": across_seeds(rate(a)),
+        "across_seeds_b": across_seeds(rate(b)),
+    }
+
+
 MAX_EVAL_EPISODES = 1_000_000  # episodes of one evaluation: they run as one batch of envs
 
 
 def main(argv: Optional[List[str]] = None) -> int:
     ap = argparse.ArgumentParser(allow_abbrev=False, prog="python -m jaxsoccer.evaluate", description=__doc__.split("\n")[0])
-    ap.add_argument("--run", required=True, help="a folder written by python -m jaxsoccer.train")
+    what = ap.add_mutually_exclusive_group(required=True)
+    what.add_argument("--run", help="a folder written by python -m jaxsoccer.train")
+    what.add_argument(
+        "--compare",
+        nargs=2,
+        metavar=("RUN_A", "RUN_B"),
+        help="test two evaluated runs (their eval.json) against each other: Mann-Whitney U and Welch's t on per-episode outcomes and on per-seed rates",
+    )
     ap.add_argument("--episodes", type=int, default=None, help="episodes (default: the run's eval_episodes)")
     ap.add_argument("--epsilon", type=float, default=None, help="epsilon-greedy evaluation, in [0, 1] (default: the run's train.eval_epsilon; 0 = greedy)")
     ap.add_argument("--seed", type=int, default=None, help="evaluation seed (default: the run's train.seed)")
-    ap.add_argument("--output", default=None, help="report path (default: RUN/eval.json)")
+    ap.add_argument("--output", default=None, help="report path (default: RUN/eval.json; with --compare: compare_A_vs_B.json in the current folder)")
     args = ap.parse_args(argv)
+    if args.compare:
+        try:
+            result = compare_runs(*args.compare)
+            out = args.output or "compare_{}_vs_{}.json".format(*(os.path.basename(os.path.normpath(r)) for r in args.compare))
+            write_report(out, result)
+        except ValueError as e:
+            print(f"error: {e}", file=sys.stderr)
+            return 2
+        print(json.dumps(result, indent=2))
+        print(f"wrote {out}", file=sys.stderr)
+        return 0
     compile_cache.enable()  # JAX's persistent compilation cache (JAXSOCCER_COMPILATION_CACHE=0: off)
     try:
         if args.episodes is not None and args.episodes < 1:
