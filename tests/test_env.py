@@ -15,7 +15,18 @@ import jaxsoccer
 from jaxsoccer import physics as ph
 from jaxsoccer.game.state import GOAL, IN_GAME, OUT_OF_TIME
 
-INFO_KEYS = {"status", "final_obs", "action_mask", "final_action_mask", "last_action_ok", "reward_terms", "episode_stats", "invalid_actions"}
+INFO_KEYS = {
+    "status",
+    "final_obs",
+    "action_mask",
+    "final_action_mask",
+    "last_action_ok",
+    "reward_terms",
+    "episode_stats",
+    "invalid_actions",
+    "frame_limit",
+    "untouched_limit",
+}
 STAT_KEYS = {"length", "goals", "passes", "assists", "team_goals", "last_touch", "goals_per_player"}
 
 DEFAULT = [

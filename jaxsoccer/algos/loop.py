@@ -513,7 +513,7 @@ class Trainer:
         ``shard``: how to split the batch over the local devices (``"auto"``/``True``, ``"envs"``,
         ``"off"``/``False``; default ``JAXSOCCER_SHARD``, see :func:`jaxsoccer.util.parallel.shard_setting`)."""
         opts = compiler_options()
-        if getattr(self.learner.net, "layer_norm", False):
+        if getattr(getattr(self.learner, "net", None), "layer_norm", False):  # DDPG has no .net
             opts.update(dot_only_library_fusions())
         shard = parallel.shard_setting(shard)
         ck = (name, tuple(sorted(static.items())), self.num_chunks if name.startswith("train") else None, tuple(sorted(opts.items())), shard)
