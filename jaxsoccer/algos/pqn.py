@@ -64,7 +64,9 @@ def lambda_returns(reward, v_next, done, boot, gamma, lam):
 
 
 class PQN(DQN):
-    """Static learner object; shares the DQN family's network, acting and learning-rate schedule."""
+    """Static learner object; shares the DQN family's network, acting (``DQN.act``: epsilon-greedy
+    with the online parameters, as ``act_with_average`` is refused for PQN) and learning-rate
+    schedule."""
 
     kind = "pqn"
 
@@ -80,12 +82,6 @@ class PQN(DQN):
 
     def policy_params(self, ls: PQNState):
         return ls.params
-
-    def act(self, ls: PQNState, hp, obs_stack, mask, key, env_steps, noise):
-        """Epsilon-greedy over legal actions: ``(env_action, stored_action, noise, epsilon)``."""
-        eps = common.epsilon_schedule(self.algo.epsilon.schedule, hp.eps_start, hp.eps_end, hp.eps_steps, env_steps)
-        a = self.epsilon_greedy(ls.params, obs_stack, mask, key, eps)
-        return a, a, noise, eps
 
     def targets(self, params, hp, ro: Rollout):
         """``(T, E, A)`` Q(lambda) returns of a rollout (no gradient)."""
