@@ -24,17 +24,21 @@ import json
 import math
 import os
 import sys
+import time
 from typing import Dict, List, Optional
 
 import jax
 import jax.numpy as jnp
 import numpy as np
+from tqdm import tqdm
 
 from jaxsoccer.algos import common
 from jaxsoccer.algos import config as C
 from jaxsoccer.algos.loop import Trainer, make_train
 from jaxsoccer.util import checkpoint, compile_cache
 from jaxsoccer.util.memory import MEMORY_SHARE, machine_memory_bytes, tree_bytes
+from jaxsoccer.util.progress import CompileClock, Ticker
+from jaxsoccer.util.provenance import code_version
 from jaxsoccer.util.stats import across_seeds, compare_samples, wilson_interval
 
 EVAL_KEY_OFFSET = 1_000_003  # evaluation keys never coincide with training keys
@@ -81,9 +85,28 @@ def _check_eval_memory(trainer: Trainer, num_envs: int, episodes: int) -> None:
         )
 
 
-def evaluate_policy(trainer: Trainer, policy, episodes: int, seed: int, points: List[Dict] = None, epsilon: Optional[float] = None) -> Dict:
+def evaluated_parameters(cfg: C.Config) -> str:
+    """Which parameters of the learner the saved policy (and so the evaluation) uses."""
+    if cfg.algo.name == "ddpg":
+        return "the actor's final parameters"
+    if cfg.algo.name == "dqn" and cfg.algo.policy_average > 0:
+        return f"the moving average of the Q-network's parameters (algo.policy_average = {cfg.algo.policy_average:g} per update)"
+    return "the Q-network's final online parameters"
+
+
+def evaluate_policy(
+    trainer: Trainer,
+    policy,
+    episodes: int,
+    seed: int,
+    points: List[Dict] = None,
+    epsilon: Optional[float] = None,
+    env_steps_trained: Optional[int] = None,
+    progress: bool = False,
+) -> Dict:
     """Run the evaluation (greedy, or epsilon-greedy: ``epsilon``, default ``train.eval_epsilon``)
-    and build the report (one per grid point under ``"sweep"``)."""
+    and build the report (one per grid point under ``"sweep"``). ``env_steps_trained`` (per seed)
+    goes into the report; ``progress`` shows a bar (stderr) while the rollout compiles and runs."""
     cfg = trainer.cfg
     leaves = jax.tree_util.tree_leaves(policy)
     n_points, n_seeds = leaves[0].shape[:2]
@@ -93,9 +116,43 @@ def evaluate_policy(trainer: Trainer, policy, episodes: int, seed: int, points: 
         raise ValueError(f"evaluation epsilon must be in [0, 1], got {eps}")
     _check_eval_memory(trainer, per_seed * n_seeds * n_points, episodes)
     f = trainer.batched("evaluate", num_envs=per_seed, max_steps=cfg.train.eval_max_steps, epsilon=eps)
-    out = jax.device_get(f(policy, seed_keys(seed, n_seeds, n_points, EVAL_KEY_OFFSET), trainer.env_params))
+    total = per_seed * n_seeds * n_points
+    bar = tqdm(
+        total=total,
+        disable=not progress,
+        unit="episode",
+        file=sys.stderr,
+        desc="evaluate",
+        dynamic_ncols=True,
+        bar_format="{desc}: {n}/{total} episodes [{postfix}]",
+    )
+    t0 = time.perf_counter()
+    with CompileClock() as clock, Ticker(bar.set_postfix_str, "compiling + rolling out", clock):
+        out = jax.device_get(f(policy, seed_keys(seed, n_seeds, n_points, EVAL_KEY_OFFSET), trainer.env_params))
+    wall = time.perf_counter() - t0
+    bar.update(total)
+    bar.set_postfix_str(f"{wall:.0f} s ({clock.seconds:.0f} s compiling)")
+    bar.close()
+    settings = {
+        "episodes_requested": int(episodes),
+        "envs_per_seed": per_seed,
+        "max_steps": int(cfg.train.eval_max_steps),
+        "epsilon": eps,
+        "seed": int(seed),
+        "key_offset": EVAL_KEY_OFFSET,
+        "counted": "the first episode of every env",
+    }
+    common_fields = {
+        "eval_epsilon": eps,
+        "evaluation": settings,
+        "evaluated_parameters": evaluated_parameters(cfg),
+        "env_steps_trained_per_seed": None if env_steps_trained is None else int(env_steps_trained),
+        "eval_wall_s": round(wall, 2),
+        "eval_compile_s": round(clock.seconds, 2),
+        **code_version(),
+    }
     points = points if points is not None else [{}] * n_points
-    reports = [dict(_report(cfg, {k: np.asarray(v)[p] for k, v in out.items()}, points[p], trainer), eval_epsilon=eps) for p in range(n_points)]
+    reports = [dict(_report(cfg, {k: np.asarray(v)[p] for k, v in out.items()}, points[p], trainer), **common_fields) for p in range(n_points)]
     if n_points == 1:
         return reports[0]
     return {"sweep": reports}
@@ -127,6 +184,7 @@ def _report(cfg: C.Config, o: Dict[str, np.ndarray], point: Dict, trainer: Train
         "mean_return": float(o["return"][fin].mean()) if n else float("nan"),
         "mean_length": float(o["length"][fin].mean()) if n else float("nan"),
         "per_seed_goal_rate": per_seed,
+        "per_seed_goal_rate_range": [min(per_seed), max(per_seed)],
         # per episode (seed-major): 1 = success (a goal; defense: defended), 0 = not; for --compare
         "per_seed_success": [[int(x) for x in row] for row in success],
         "players": [],
@@ -173,6 +231,19 @@ def load_run(run_dir: str):
     if got != want:
         raise ValueError(f"{params_path} holds a network of other shapes than {meta_path}'s config builds (another run's file?)")
     return trainer, policy, meta
+
+
+def trained_env_steps(run_dir: str, meta: Dict) -> Optional[int]:
+    """Env steps per seed the run's policy was trained for: ``policy.json``'s count, else (a run
+    written before it kept one) the chunks in ``run.json`` times their size; None if neither says."""
+    if isinstance(meta.get("env_steps_per_seed"), int):
+        return meta["env_steps_per_seed"]
+    try:
+        with open(os.path.join(run_dir, "run.json"), "r", encoding="utf-8") as fh:
+            run = json.load(fh)
+        return int(run["chunk"]) * int(run["chunk_env_steps"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
 
 
 def write_report(path: str, report: Dict) -> None:
@@ -257,6 +328,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--episodes", type=int, default=None, help="episodes (default: the run's eval_episodes)")
     ap.add_argument("--epsilon", type=float, default=None, help="epsilon-greedy evaluation, in [0, 1] (default: the run's train.eval_epsilon; 0 = greedy)")
     ap.add_argument("--seed", type=int, default=None, help="evaluation seed (default: the run's train.seed)")
+    ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     ap.add_argument("--output", default=None, help="report path (default: RUN/eval.json; with --compare: compare_A_vs_B.json in the current folder)")
     args = ap.parse_args(argv)
     if args.compare:
@@ -282,7 +354,16 @@ def main(argv: Optional[List[str]] = None) -> int:
             raise ValueError(f"--seed {seed} is out of range; allowed: 0 <= seed < 2**32")
         if episodes > MAX_EVAL_EPISODES:
             raise ValueError(f"--episodes {episodes:,} is more than {MAX_EVAL_EPISODES:,}: every episode is one env of a single batched rollout")
-        report = evaluate_policy(trainer, policy, episodes, seed, meta["grid_points"], args.epsilon)
+        report = evaluate_policy(
+            trainer,
+            policy,
+            episodes,
+            seed,
+            meta["grid_points"],
+            args.epsilon,
+            env_steps_trained=trained_env_steps(args.run, meta),
+            progress=not args.no_progress,
+        )
         warning = unfinished_warning(report, cfg)
         if warning:
             raise ValueError(warning)

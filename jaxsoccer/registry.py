@@ -9,11 +9,13 @@ learners' probe MDPs in :mod:`jaxsoccer.algos.probe_envs`) and users add theirs 
 from __future__ import annotations
 
 import dataclasses
+import difflib
 from typing import Callable, Dict
 
 from jaxsoccer.env import SoccerEnv
-from jaxsoccer.game.params import EnvConfig
+from jaxsoccer.game.params import EnvConfig, EnvParams
 from jaxsoccer.game.scenarios import SCENARIOS
+from jaxsoccer.physics import PhysicsParams
 
 _REGISTRY: Dict[str, Callable] = {}
 _CFG_FIELDS = {f.name for f in dataclasses.fields(EnvConfig)}
@@ -50,7 +52,49 @@ def scenario_factory(base: EnvConfig, **param_defaults):
         merged.update(par_over)
         return make_from_config(dataclasses.replace(base, **cfg_over), **merged)
 
+    factory.override_keys = OVERRIDE_KEYS
     return factory
+
+
+# the keyword overrides a built-in scenario takes, by kind
+OVERRIDE_KEYS = {
+    "EnvConfig": frozenset(_CFG_FIELDS),
+    "EnvParams": frozenset(EnvParams.__dataclass_fields__) - {"physics"},
+    "PhysicsParams": frozenset(PhysicsParams.__dataclass_fields__),
+}
+
+
+def override_keys(name: str):
+    """``{kind: keys}`` of the keyword overrides the factory registered under ``name`` accepts,
+    when it declares them (a ``override_keys`` attribute, as every built-in scenario has); None
+    for an unknown name or a factory that does not say."""
+    return getattr(_REGISTRY.get(name), "override_keys", None)
+
+
+def unknown_override_message(name: str, keys) -> str:
+    """'' when ``make(name, **{k: ... for k in keys})`` takes every key, else an error message that
+    names the unknown keys, the close matches and the allowed ones."""
+    allowed = override_keys(name)
+    if allowed is None:
+        return ""
+    every = set().union(*allowed.values())
+    bad = sorted(k for k in keys if k not in every)
+    if not bad:
+        return ""
+    hints = []
+    for k in bad:
+        close = difflib.get_close_matches(k, sorted(every), n=2)
+        if close:
+            hints.append(f"{k!r}: did you mean {' or '.join(repr(c) for c in close)}?")
+    parts = [f"{kind} fields: {', '.join(sorted(v))}" for kind, v in allowed.items() if kind != "PhysicsParams"]
+    if "PhysicsParams" in allowed:
+        parts.append("or any PhysicsParams field (jaxsoccer.physics.PhysicsParams, e.g. ball_decay, player_speed_max)")
+    return (
+        f"unknown override(s) {', '.join(repr(k) for k in bad)} for scenario {name!r}"
+        + (f" ({'; '.join(hints)})" if hints else "")
+        + "; allowed: "
+        + "; ".join(parts)
+    )
 
 
 def make(name_or_config, **overrides):

@@ -1,8 +1,10 @@
 """Training CLI: ``python -m jaxsoccer.train --config configs/NAME.yaml [--set k=v ...] [--seeds N] [--out DIR]``.
 
 Drives the compiled chunk function of :func:`jaxsoccer.algos.loop.make_train` from Python (all
-seeds and sweep points in one vmapped call per chunk), with a tqdm progress bar showing the live
-goal rate, and writes into ``DIR``:
+seeds and sweep points in one vmapped call per chunk), with a tqdm progress bar showing the
+exploring policy's live goal rate (epsilon-greedy or noisy: the greedy rate comes from the
+evaluation), how long the first chunk has been compiling, and an ETA from the later chunks' times,
+then a bar for the evaluation; it writes into ``DIR``:
 
 * ``config.yaml``: the resolved config (after ``--set`` / ``--seeds``);
 * ``metrics.csv``: one row per (grid point, seed, chunk);
@@ -12,7 +14,11 @@ goal rate, and writes into ``DIR``:
 * ``eval.json``: greedy evaluation report (see :mod:`jaxsoccer.evaluate`);
 * ``learning_curve.png`` and ``run.json`` (status, wall time, throughput): ``wall_time_s`` is this
   session's, ``wall_time_total_s`` adds the earlier sessions of a resumed run up to its checkpoint
-  (``metrics.csv``'s ``wall_time`` column counts the same way);
+  (``metrics.csv``'s ``wall_time`` column counts the same way); ``env_steps_per_s`` is the
+  training loop's rate with its compile included, ``steady_env_steps_per_s`` the rate of the
+  chunks after the first, ``compile_s`` the seconds JAX reported compiling (tracing, lowering,
+  XLA) in the loop, ``first_chunk_s`` the first chunk's call (compile + run), ``eval_s`` the
+  evaluation's; ``jaxsoccer_version`` and ``git_commit`` the code that ran;
 * ``tensorboard/p<point>_s<seed>/``: the metrics.csv scalars as TensorBoard events against env
   steps, when ``tensorboardX`` is installed (``pip install 'jaxsoccer[tensorboard]'``; without it
   one info line says so): ``tensorboard --logdir DIR/tensorboard``.
@@ -46,6 +52,8 @@ from jaxsoccer.algos.loop import Trainer, make_train, static_key  # noqa: F401  
 from jaxsoccer.evaluate import evaluate_policy, seed_keys, summary_line, unfinished_warning, write_report, zeros_like_shapes
 from jaxsoccer.util import checkpoint, compile_cache
 from jaxsoccer.util.memory import MEMORY_SHARE, machine_memory_bytes, tree_bytes
+from jaxsoccer.util.progress import CompileClock, Ticker
+from jaxsoccer.util.provenance import code_version
 
 RUN_FILES = ("config.yaml", "metrics.csv", "checkpoints", "policy.msgpack", "policy.json", "eval.json", "learning_curve.png", "run.json", "tensorboard")
 # keys that may differ between a checkpointed run and its resumption
@@ -387,6 +395,9 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
     status("running", chunk=start, wall_time_total_s=round(prior_s, 2))
     tb = _TensorBoard(os.path.join(out, "tensorboard"), start * trainer.chunk_env_steps + 1 if resume else None, log)
     chunk_fn = trainer.batched("chunk")
+    # tqdm's own rate and ETA would count the first chunk's compile: the bar shows the elapsed time
+    # and an ETA from the chunks after the first (eta_seconds); during the first chunk a ticker says
+    # how long it has been compiling and running
     bar = tqdm(
         total=trainer.num_chunks,
         initial=start,
@@ -395,11 +406,21 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
         file=sys.stderr,
         desc=f"{cfg.algo.name} {cfg.env.scenario}",
         dynamic_ncols=True,
+        bar_format="{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} chunks [{elapsed}{postfix}]",
     )
-    t_loop, steps_done = time.time(), 0
+    t_loop, steps_done, chunk_times, first_chunk_s = time.time(), 0, [], None
+    clock = CompileClock().__enter__()
     for c in range(start, trainer.num_chunks):
-        runner, m = chunk_fn(runner, hp, env_params)
-        m = jax.device_get(m)
+        t_chunk = time.perf_counter()
+        if c == start:
+            with Ticker(bar.set_postfix_str, "compiling + first chunk", clock):
+                runner, m = chunk_fn(runner, hp, env_params)
+                m = jax.device_get(m)
+            first_chunk_s = time.perf_counter() - t_chunk
+        else:
+            runner, m = chunk_fn(runner, hp, env_params)
+            m = jax.device_get(m)
+            chunk_times.append(time.perf_counter() - t_chunk)
         steps_done += trainer.chunk_env_steps * n_seeds * n_points
         new_rows = _metric_rows(m, c, points, total_s())
         rows.extend(new_rows)
@@ -407,10 +428,13 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
         with np.errstate(all="ignore"):
             gr = float(np.nanmean(np.asarray(m["goal_rate"]))) if np.any(np.isfinite(m["goal_rate"])) else float("nan")
             ret = float(np.nanmean(np.asarray(m["episode_return"]))) if np.any(np.isfinite(m["episode_return"])) else float("nan")
-        post = {"goal_rate": f"{gr:.3f}"}
+        # the rates of the exploring policy (epsilon-greedy / with noise), not the greedy one
+        post = {"exploring goal_rate": f"{gr:.3f}"}
         if cfg.env.is_defense:
-            post["defense_success"] = f"{1 - gr:.3f}"
+            post["exploring defense_success"] = f"{1 - gr:.3f}"
         post.update(ret=f"{ret:.3g}", eps=f"{float(np.mean(m['epsilon'])):.3f}", steps=int(np.max(m["env_steps"])))
+        eta = eta_seconds(chunk_times, trainer.num_chunks - c - 1)
+        post["eta"] = "after chunk 2" if eta is None else _clock_text(eta)
         bar.set_postfix(post)
         bar.update(1)
         write_metrics_csv(metrics_path, rows)
@@ -420,6 +444,7 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
             status("running", chunk=c + 1, wall_time_total_s=total_s())
     bar.close()
     tb.close()
+    clock.__exit__(None, None, None)
     loop_wall = time.time() - t_loop
     policy = trainer.batched("policy")(runner)
     checkpoint.save(os.path.join(out, "policy.msgpack"), policy)
@@ -433,15 +458,19 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
         "obs_shape": list(trainer.obs_shape),
         "frame_stack": trainer.k,
         "leading_axes": ["grid_point", "seed"],
+        "env_steps_per_seed": trainer.total_env_steps,
     }
     if cfg.algo.name == "ddpg":
         meta["ddpg_form"] = trainer.learner.form
     checkpoint.atomic_write_text(os.path.join(out, "policy.json"), json.dumps(meta, indent=2) + "\n")
     if rows:
         plot_learning_curve(os.path.join(out, "learning_curve.png"), rows, points, f"{cfg.algo.name} on {cfg.env.scenario}")
-    report = evaluate_policy(trainer, policy, cfg.train.eval_episodes, cfg.train.seed, points)
+    t_eval = time.time()
+    report = evaluate_policy(trainer, policy, cfg.train.eval_episodes, cfg.train.seed, points, env_steps_trained=trainer.total_env_steps, progress=progress)
     write_report(os.path.join(out, "eval.json"), report)
     sps = steps_done / loop_wall if loop_wall > 0 and steps_done else float("nan")
+    per_chunk = trainer.chunk_env_steps * n_seeds * n_points
+    steady = per_chunk * len(chunk_times) / sum(chunk_times) if chunk_times else None
     status(
         "complete",
         chunk=trainer.num_chunks,
@@ -449,6 +478,11 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
         wall_time_total_s=total_s(),
         train_loop_s=round(loop_wall, 2),
         env_steps_per_s=round(sps, 1),
+        compile_s=round(clock.seconds, 2),
+        first_chunk_s=None if first_chunk_s is None else round(first_chunk_s, 2),
+        steady_env_steps_per_s=None if steady is None else round(steady, 1),
+        eval_s=round(time.time() - t_eval, 2),
+        **code_version(),
     )
     log(summary_line(report))
     warning = unfinished_warning(report, cfg)
@@ -456,6 +490,21 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
         log("warning: " + warning)
     log(f"wrote {out} ({time.time() - t_start:.1f} s; {sps:,.0f} env steps/s in the training loop, compile included)")
     return report
+
+
+def eta_seconds(chunk_times: List[float], remaining: int) -> Optional[float]:
+    """Seconds left for ``remaining`` chunks at the median of the timed chunks (those after the
+    first, which compiles); None before one is timed."""
+    if remaining <= 0:
+        return 0.0
+    if not chunk_times:
+        return None
+    return float(np.median(chunk_times)) * remaining
+
+
+def _clock_text(seconds: float) -> str:
+    m, s = divmod(int(round(seconds)), 60)
+    return f"{m}:{s:02d}" if m < 60 else f"{m // 60}:{m % 60:02d}:{s:02d}"
 
 
 def _card_path(ckpt_path: str) -> str:

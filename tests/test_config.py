@@ -105,3 +105,15 @@ def test_sweep_grid_and_hparams():
     assert float(single.bootstrap_on_truncation) == 1.0
     assert not H.clipping_enabled(C.loads("algo: {max_grad_norm: null}"))
     assert set(H.FIELD_OF) == set(C.SWEEPABLE)
+
+
+def test_misspelled_env_override_is_refused_at_load_with_the_allowed_keys():
+    with pytest.raises(C.ConfigError) as e:
+        C.loads("env: {scenario: 1v0, overrides: {obs: high_level, frames_per_trail: 10}}")
+    msg = str(e.value)
+    assert "'frames_per_trail'" in msg and "did you mean 'frames_per_trial'" in msg
+    assert "EnvParams fields:" in msg and "untouched_time" in msg and "PhysicsParams" in msg
+    # every kind of key a built-in scenario takes passes: an EnvConfig field, an EnvParams field, a physics one
+    C.loads("env: {scenario: 1v0, overrides: {obs: high_level, frames_per_trial: 10, ball_decay: 0.9}}")
+    # a probe scenario's factory declares no keys: nothing is checked at load (make() checks)
+    C.loads("env: {scenario: probe/one_step, overrides: {}}")

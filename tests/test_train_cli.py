@@ -57,8 +57,20 @@ def test_smoke_run_writes_every_artifact(smoke_run):
     assert open(os.path.join(out, "learning_curve.png"), "rb").read(8) == b"\x89PNG\r\n\x1a\n"
     run = json.load(open(os.path.join(out, "run.json")))
     assert run["status"] == "complete" and run["num_chunks"] == 3
+    # compile apart from the steady rate: the first chunk's call holds the compile
+    assert 0 < run["compile_s"] <= run["first_chunk_s"] + run["eval_s"] + 1.0
+    assert run["steady_env_steps_per_s"] > run["env_steps_per_s"] > 0
+    assert run["jaxsoccer_version"] and "git_commit" in run
     meta = json.load(open(os.path.join(out, "policy.json")))
     assert C.from_dict(meta["config"]) == cfg and meta["leading_axes"] == ["grid_point", "seed"]
+    assert meta["env_steps_per_seed"] == 3 * 800
+    # what the evaluation was: of which parameters, after how much training, by which settings
+    assert ev["env_steps_trained_per_seed"] == meta["env_steps_per_seed"]
+    assert ev["evaluated_parameters"] == "the Q-network's final online parameters"
+    assert ev["evaluation"]["max_steps"] == cfg.train.eval_max_steps and ev["evaluation"]["epsilon"] == 0.0
+    assert ev["evaluation"]["envs_per_seed"] * cfg.train.seeds == ev["episodes"]
+    assert ev["per_seed_goal_rate_range"] == [min(ev["per_seed_goal_rate"]), max(ev["per_seed_goal_rate"])]
+    assert ev["jaxsoccer_version"] == run["jaxsoccer_version"] and ev["eval_compile_s"] >= 0
     assert "goal_rate" in p.stderr
 
 

@@ -424,6 +424,11 @@ def _parse_sweep(path, v):
 
 
 def _cross_checks(cfg: Config):
+    from jaxsoccer import registry  # the env layer (imported late: config files parse without it)
+
+    msg = registry.unknown_override_message(cfg.env.scenario, [k for k, _ in cfg.env.overrides])
+    if msg:
+        raise ConfigError(f"env.overrides: {msg}")
     a = cfg.algo
     if a.epsilon.end > a.epsilon.start and a.epsilon.schedule in ("linear", "step"):
         raise ConfigError(f"algo.epsilon.end: got {a.epsilon.end!r}, allowed: a value <= algo.epsilon.start ({a.epsilon.start!r})")
