@@ -434,65 +434,94 @@ class Trainer:
         counted for its *first* episode only (so short episodes are not over-represented). Returns per-env arrays: ``finished`` (bool), ``status``,
         ``untouched`` (an OUT_OF_TIME by the untouched-ball rule),
         ``return`` (mean over agents), ``length``, ``goals``/``passes``/``assists`` ``(num_envs, A)``."""
+        one = jax.tree_util.tree_map(lambda x: x[None], (policy_params, key))
+        out = self._eval_run(*one, env_params, num_envs, max_steps, epsilon)
+        return jax.tree_util.tree_map(lambda x: x[0], out)
+
+    def evaluate_batched(self, policy, keys, env_params=None, num_envs: int = 100, max_steps: int = 10_000, epsilon: float = 0.0):
+        """:meth:`evaluate` for policies and keys with leading ``(grid point, seed)`` axes (the same
+        results as vmapping it): one ``while_loop`` whose env steps run over the flat batch of every
+        (point, seed, env). Vmapping :meth:`evaluate` instead batches the env step's large program
+        under two more ``vmap`` levels and a batched loop predicate: on 1v0, 40 s of tracing
+        against 6 s."""
+        P, S = keys.shape[:2]
+        flat = lambda x: x.reshape((P * S,) + x.shape[2:])
+        out = self._eval_run(jax.tree_util.tree_map(flat, policy), flat(keys), env_params, num_envs, max_steps, epsilon)
+        return jax.tree_util.tree_map(lambda x: x.reshape((P, S) + x.shape[1:]), out)
+
+    def _eval_run(self, policy, keys, env_params, num_envs, max_steps, epsilon):
+        """The evaluation of ``G`` policies (leaves ``(G, ...)``, keys ``(G, 2)``), ``num_envs`` envs
+        each; outputs ``(G, num_envs, ...)``. Only the actions are vmapped over ``G``; resets and
+        steps run over the flat ``G * num_envs`` envs."""
         env_params = self.env_params if env_params is None else env_params
-        N, A = num_envs, self.num_agents
-        k0, key = jax.random.split(key)
-        obs, env_state = jax.vmap(self.env.reset, in_axes=(0, None))(jax.random.split(k0, N), env_params)
-        mask = self._initial_mask(env_state, env_params, N)
-        zA = jnp.zeros((N, A), jnp.int32)
+        G, N, A = keys.shape[0], num_envs, self.num_agents
+        split = jax.vmap(jax.random.split)  # (G, 2) -> (G, 2, 2): each policy's key stream as alone
+        ks = split(keys)
+        k0, key = ks[:, 0], ks[:, 1]
+        flat = lambda x: x.reshape((G * N,) + x.shape[2:])
+        unflat = lambda x: x.reshape((G, N) + x.shape[1:])
+        env_keys = lambda k: flat(jax.vmap(lambda kk: jax.random.split(kk, N))(k))
+        obs, env_state = jax.vmap(self.env.reset, in_axes=(0, None))(env_keys(k0), env_params)
+        mask = self._initial_mask(env_state, env_params, G * N)
+        zA = jnp.zeros((G, N, A), jnp.int32)
         carry = dict(
-            env_state=env_state,
-            stack=common.stack_reset(obs.astype(self.obs_dtype), self.k),
-            mask=mask,
+            env_state=env_state,  # flat (G * N, ...)
+            stack=unflat(common.stack_reset(obs.astype(self.obs_dtype), self.k)),
+            mask=unflat(mask),
             key=key,
             step=jnp.int32(0),
-            finished=jnp.zeros((N,), bool),
-            status=jnp.zeros((N,), jnp.int32),
-            untouched=jnp.zeros((N,), bool),
-            ret=jnp.zeros((N, A), jnp.float32),
-            out_ret=jnp.zeros((N,), jnp.float32),
-            length=jnp.zeros((N,), jnp.int32),
+            finished=jnp.zeros((G, N), bool),
+            status=jnp.zeros((G, N), jnp.int32),
+            untouched=jnp.zeros((G, N), bool),
+            ret=jnp.zeros((G, N, A), jnp.float32),
+            out_ret=jnp.zeros((G, N), jnp.float32),
+            length=jnp.zeros((G, N), jnp.int32),
             goals=zA,
             passes=zA,
             assists=zA,
         )
 
-        def cond(c):
-            return (~jnp.all(c["finished"])) & (c["step"] < max_steps)
-
         def body(c):
-            key, sub = jax.random.split(c["key"])
+            ks = split(c["key"])
+            key, sub = ks[:, 0], ks[:, 1]
             if epsilon > 0:
-                sub, k_eps = jax.random.split(sub)
-                action = self.learner.epsilon_greedy(policy_params, c["stack"], c["mask"], k_eps, epsilon)
+                ks2 = split(sub)
+                sub, k_eps = ks2[:, 0], ks2[:, 1]
+                action = jax.vmap(lambda p, st, m, k: self.learner.epsilon_greedy(p, st, m, k, epsilon))(policy, c["stack"], c["mask"], k_eps)
             else:
-                action = self.learner.greedy(policy_params, c["stack"], c["mask"])
-            obs, st, r, term, trunc, info = self._vstep(jax.random.split(sub, N), c["env_state"], action, env_params)
-            obs = obs.astype(self.obs_dtype)
+                action = jax.vmap(self.learner.greedy)(policy, c["stack"], c["mask"])
+            obs, st, r, term, trunc, info = self._vstep(env_keys(sub), c["env_state"], flat(action), env_params)
+            obs = obs.astype(self.obs_dtype)  # flat (G * N, A, ...) for the frame stacks
+            r, term, trunc, info = jax.tree_util.tree_map(unflat, (r, term, trunc, info))
             done = term | trunc
             new = done & ~c["finished"]
             stats = _get(info, "episode_stats", {})
             ret = c["ret"] + r.astype(jnp.float32)
-            shape = (N, 1, 1) + (1,) * len(self.obs_shape)
+            shape = (G * N, 1, 1) + (1,) * len(self.obs_shape)
+            stack = jnp.where(flat(done).reshape(shape), common.stack_reset(obs, self.k), common.stack_push(flat(c["stack"]), obs))
             nc = dict(c)
             nc.update(
                 env_state=st,
                 key=key,
                 step=c["step"] + 1,
-                stack=jnp.where(done.reshape(shape), common.stack_reset(obs, self.k), common.stack_push(c["stack"], obs)),
+                stack=unflat(stack),
                 mask=info["action_mask"] if self.has_mask else c["mask"],
                 finished=c["finished"] | done,
                 status=jnp.where(new, info["status"].astype(jnp.int32), c["status"]),
-                untouched=jnp.where(new, _get(info, "untouched_limit", jnp.zeros((N,), bool)), c["untouched"]),
-                out_ret=jnp.where(new, jnp.mean(ret, axis=1), c["out_ret"]),
+                untouched=jnp.where(new, _get(info, "untouched_limit", jnp.zeros((G, N), bool)), c["untouched"]),
+                out_ret=jnp.where(new, jnp.mean(ret, axis=-1), c["out_ret"]),
                 ret=ret,
                 length=jnp.where(new, _get(stats, "length", c["step"] + 1).astype(jnp.int32), c["length"]),
             )
             for name in ("goals", "passes", "assists"):
-                nc[name] = jnp.where(new[:, None], _get(stats, name, zA).astype(jnp.int32), c[name])
+                nc[name] = jnp.where(new[..., None], _get(stats, name, zA).astype(jnp.int32), c[name])
             return nc
 
-        c = jax.lax.while_loop(cond, body, carry)
+        cond = lambda c: (~jnp.all(c["finished"])) & (c["step"] < max_steps)
+        return self._eval_output(jax.lax.while_loop(cond, body, carry))
+
+    @staticmethod
+    def _eval_output(c):
         return {
             "finished": c["finished"],
             "status": c["status"],
@@ -528,7 +557,7 @@ class Trainer:
             build = lambda t: two(getattr(t, method), (0, None, None), (0, 0, e_axis))
             axes, envs = (2, 1, 1 if name == "train_over_envs" else 0), (None if name == "init" else self.E)
         elif name == "evaluate":
-            build = lambda t: two(lambda p, k, e: t.evaluate(p, k, e, **static), (0, 0, None), (0, 0, None))
+            build = lambda t: functools.partial(t.evaluate_batched, **static)
             axes, envs = (2, 2, 0), static.get("num_envs", 100)
         elif name == "policy":
             build = lambda t: jax.vmap(jax.vmap(t.policy_params))
