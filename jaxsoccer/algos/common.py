@@ -103,3 +103,8 @@ def not_end(batch, hp):
     bootstraps (:func:`truncation_bootstrap`)."""
     trunc = batch.truncated.astype(jnp.float32)
     return (1.0 - batch.terminated.astype(jnp.float32)) * (1.0 - (1.0 - truncation_bootstrap(hp, batch)) * trunc)
+
+
+def info_get(d, name, default):
+    """``d[name]`` when the env's info (or stats) dict has it, else ``default``."""
+    return d[name] if name in d else default

@@ -48,6 +48,7 @@ from jaxsoccer.algos import hparams as H
 from jaxsoccer.algos.compiled import Compiled
 from jaxsoccer.algos.ddpg import DDPG
 from jaxsoccer.algos.dqn import DQN
+from jaxsoccer.algos.evaluation import greedy_rollout
 from jaxsoccer.algos.pqn import PQN, Rollout
 from jaxsoccer.game import spaces
 from jaxsoccer.util import parallel
@@ -67,10 +68,6 @@ class RunnerState:
     success: Optional[B.SuccessBuffer]
     key: jax.Array
     env_steps: jax.Array  # () int32 env steps taken (num_envs per vectorised step)
-
-
-def _get(d, name, default):
-    return d[name] if name in d else default
 
 
 class Trainer:
@@ -129,7 +126,7 @@ class Trainer:
         info = out[5]
         self.has_mask = "action_mask" in info
         self.mask_dim = info["action_mask"].shape[-1] if self.has_mask else 1
-        self.reward_terms = tuple(sorted(_get(info, "reward_terms", {}).keys()))
+        self.reward_terms = tuple(sorted(common.info_get(info, "reward_terms", {}).keys()))
         try:
             n_params = len(inspect.signature(self.env.action_mask).parameters) if self.has_mask else 0
         except (TypeError, ValueError):
@@ -240,10 +237,10 @@ class Trainer:
         reward = reward.astype(jnp.float32)
         done = term | trunc
         status = info["status"].astype(jnp.int32)
-        untouched = _get(info, "untouched_limit", jnp.zeros((E,), bool))
+        untouched = common.info_get(info, "untouched_limit", jnp.zeros((E,), bool))
         ones = jnp.ones((E, A, 1), bool)
         new_mask = info["action_mask"] if self.has_mask else ones
-        final_mask = _get(info, "final_action_mask", new_mask) if self.has_mask else ones
+        final_mask = common.info_get(info, "final_action_mask", new_mask) if self.has_mask else ones
         bcast = lambda x: jnp.broadcast_to(x[:, None], (E, A))
         row = B.Transition(
             obs=runner.stack[:, :, -1],
@@ -267,11 +264,11 @@ class Trainer:
         stack = jnp.where(d2.reshape((E, 1, 1) + (1,) * len(self.obs_shape)), common.stack_reset(obs, self.k), common.stack_push(runner.stack, obs))
         ep_ret = runner.ep_return + reward
         # statistics of the episodes that ended this step
-        stats = _get(info, "episode_stats", {})
+        stats = common.info_get(info, "episode_stats", {})
         zA = jnp.zeros((E, A), jnp.int32)
         df = done.astype(jnp.float32)
         di = done.astype(jnp.int32)
-        length = _get(stats, "length", runner.t + 1).astype(jnp.float32)
+        length = common.info_get(stats, "length", runner.t + 1).astype(jnp.float32)
         acc = dict(acc)
 
         def add(name, x):  # keep the accumulator dtypes fixed (also under JAX_ENABLE_X64)
@@ -284,8 +281,8 @@ class Trainer:
         add("return_sum", jnp.sum(df * jnp.mean(ep_ret, axis=1)))
         add("length_sum", jnp.sum(df * length))
         for name, key in (("player_goals", "goals"), ("passes", "passes"), ("assists", "assists")):
-            add(name, jnp.sum(di[:, None] * _get(stats, key, zA).astype(jnp.int32), axis=0))
-        terms = _get(info, "reward_terms", {})
+            add(name, jnp.sum(di[:, None] * common.info_get(stats, key, zA).astype(jnp.int32), axis=0))
+        terms = common.info_get(info, "reward_terms", {})
         acc["reward_terms"] = {n: acc["reward_terms"][n] + jnp.sum(terms[n]).astype(jnp.float32) for n in self.reward_terms}
         acc["epsilon"] = jnp.asarray(eps, jnp.float32)
         runner = runner.replace(
@@ -435,7 +432,7 @@ class Trainer:
         ``untouched`` (an OUT_OF_TIME by the untouched-ball rule),
         ``return`` (mean over agents), ``length``, ``goals``/``passes``/``assists`` ``(num_envs, A)``."""
         one = jax.tree_util.tree_map(lambda x: x[None], (policy_params, key))
-        out = self._eval_run(*one, env_params, num_envs, max_steps, epsilon)
+        out = greedy_rollout(self, *one, env_params, num_envs, max_steps, epsilon)
         return jax.tree_util.tree_map(lambda x: x[0], out)
 
     def evaluate_batched(self, policy, keys, env_params=None, num_envs: int = 100, max_steps: int = 10_000, epsilon: float = 0.0):
@@ -446,92 +443,8 @@ class Trainer:
         against 6 s."""
         P, S = keys.shape[:2]
         flat = lambda x: x.reshape((P * S,) + x.shape[2:])
-        out = self._eval_run(jax.tree_util.tree_map(flat, policy), flat(keys), env_params, num_envs, max_steps, epsilon)
+        out = greedy_rollout(self, jax.tree_util.tree_map(flat, policy), flat(keys), env_params, num_envs, max_steps, epsilon)
         return jax.tree_util.tree_map(lambda x: x.reshape((P, S) + x.shape[1:]), out)
-
-    def _eval_run(self, policy, keys, env_params, num_envs, max_steps, epsilon):
-        """The evaluation of ``G`` policies (leaves ``(G, ...)``, keys ``(G, 2)``), ``num_envs`` envs
-        each; outputs ``(G, num_envs, ...)``. Only the actions are vmapped over ``G``; resets and
-        steps run over the flat ``G * num_envs`` envs."""
-        env_params = self.env_params if env_params is None else env_params
-        G, N, A = keys.shape[0], num_envs, self.num_agents
-        split = jax.vmap(jax.random.split)  # (G, 2) -> (G, 2, 2): each policy's key stream as alone
-        ks = split(keys)
-        k0, key = ks[:, 0], ks[:, 1]
-        flat = lambda x: x.reshape((G * N,) + x.shape[2:])
-        unflat = lambda x: x.reshape((G, N) + x.shape[1:])
-        env_keys = lambda k: flat(jax.vmap(lambda kk: jax.random.split(kk, N))(k))
-        obs, env_state = jax.vmap(self.env.reset, in_axes=(0, None))(env_keys(k0), env_params)
-        mask = self._initial_mask(env_state, env_params, G * N)
-        zA = jnp.zeros((G, N, A), jnp.int32)
-        carry = dict(
-            env_state=env_state,  # flat (G * N, ...)
-            stack=unflat(common.stack_reset(obs.astype(self.obs_dtype), self.k)),
-            mask=unflat(mask),
-            key=key,
-            step=jnp.int32(0),
-            finished=jnp.zeros((G, N), bool),
-            status=jnp.zeros((G, N), jnp.int32),
-            untouched=jnp.zeros((G, N), bool),
-            ret=jnp.zeros((G, N, A), jnp.float32),
-            out_ret=jnp.zeros((G, N), jnp.float32),
-            length=jnp.zeros((G, N), jnp.int32),
-            goals=zA,
-            passes=zA,
-            assists=zA,
-        )
-
-        def body(c):
-            ks = split(c["key"])
-            key, sub = ks[:, 0], ks[:, 1]
-            if epsilon > 0:
-                ks2 = split(sub)
-                sub, k_eps = ks2[:, 0], ks2[:, 1]
-                action = jax.vmap(lambda p, st, m, k: self.learner.epsilon_greedy(p, st, m, k, epsilon))(policy, c["stack"], c["mask"], k_eps)
-            else:
-                action = jax.vmap(self.learner.greedy)(policy, c["stack"], c["mask"])
-            obs, st, r, term, trunc, info = self._vstep(env_keys(sub), c["env_state"], flat(action), env_params)
-            obs = obs.astype(self.obs_dtype)  # flat (G * N, A, ...) for the frame stacks
-            r, term, trunc, info = jax.tree_util.tree_map(unflat, (r, term, trunc, info))
-            done = term | trunc
-            new = done & ~c["finished"]
-            stats = _get(info, "episode_stats", {})
-            ret = c["ret"] + r.astype(jnp.float32)
-            shape = (G * N, 1, 1) + (1,) * len(self.obs_shape)
-            stack = jnp.where(flat(done).reshape(shape), common.stack_reset(obs, self.k), common.stack_push(flat(c["stack"]), obs))
-            nc = dict(c)
-            nc.update(
-                env_state=st,
-                key=key,
-                step=c["step"] + 1,
-                stack=unflat(stack),
-                mask=info["action_mask"] if self.has_mask else c["mask"],
-                finished=c["finished"] | done,
-                status=jnp.where(new, info["status"].astype(jnp.int32), c["status"]),
-                untouched=jnp.where(new, _get(info, "untouched_limit", jnp.zeros((G, N), bool)), c["untouched"]),
-                out_ret=jnp.where(new, jnp.mean(ret, axis=-1), c["out_ret"]),
-                ret=ret,
-                length=jnp.where(new, _get(stats, "length", c["step"] + 1).astype(jnp.int32), c["length"]),
-            )
-            for name in ("goals", "passes", "assists"):
-                nc[name] = jnp.where(new[..., None], _get(stats, name, zA).astype(jnp.int32), c[name])
-            return nc
-
-        cond = lambda c: (~jnp.all(c["finished"])) & (c["step"] < max_steps)
-        return self._eval_output(jax.lax.while_loop(cond, body, carry))
-
-    @staticmethod
-    def _eval_output(c):
-        return {
-            "finished": c["finished"],
-            "status": c["status"],
-            "untouched": c["untouched"],
-            "return": c["out_ret"],
-            "length": c["length"],
-            "goals": c["goals"],
-            "passes": c["passes"],
-            "assists": c["assists"],
-        }
 
     # -- jitted, batched versions ---------------------------------------------------------------------
     def batched(self, name: str, *, shard=None, **static):
