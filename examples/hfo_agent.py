@@ -1,12 +1,16 @@
-"""HFO's ``example/high_level_random_agent.py`` on the jaxsoccer HFO facade (no server needed).
+"""A random high-level attacker written against HFO's Python API, on jaxsoccer.
 
-    python examples/hfo_agent.py                        # 1v1 against the goalie, 5 trials
-    python examples/hfo_agent.py --scenario 2v2 --trials 20
+Against a served game, as with HFO (start the server with bin/HFO's flags, then the agent):
 
-The loop is HFO's own, line for line; the only edits are the import (``jaxsoccer.hfo`` instead of
-``hfo``) and the constructor, which takes the scenario and the launcher's trial budget that the
-HFO server would otherwise get from its command line (``bin/HFO --offense-agents 1
---defense-npcs 1 --trials 5``). Port, host and formations arguments are accepted and ignored.
+    python -m jaxsoccer.hfo_server --offense-agents 1 --defense-npcs 1 --trials 5 &
+    python examples/hfo_agent.py
+
+or in this process, with no server (a scenario name replaces the launcher's flags):
+
+    python examples/hfo_agent.py --scenario 1v1 --trials 5
+
+Only the import differs from an HFO agent (``from jaxsoccer import hfo`` instead of ``import
+hfo``); with ``--scenario`` the constructor also takes the scenario and the trial budget.
 """
 
 from __future__ import annotations
@@ -21,41 +25,31 @@ from jaxsoccer import hfo
 
 def main(argv: Optional[List[str]] = None) -> List[int]:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    parser.add_argument("--port", type=int, default=6000, help="Server port (ignored)")
-    parser.add_argument("--seed", type=int, default=None, help="Python randomization seed; uses python default if 0 or not given")
-    parser.add_argument("--scenario", default="1v1", help="jaxsoccer scenario (replaces the server's launcher flags)")
-    parser.add_argument("--trials", type=int, default=5, help="HFO --trials: SERVER_DOWN after this many")
-    parser.add_argument("--frames-per-trial", type=int, default=1000, help="HFO --frames-per-trial")
+    parser.add_argument("--port", type=int, default=6000, help="the server's port (default 6000)")
+    parser.add_argument("--seed", type=int, default=None, help="seed of the agent's choices (and of an in-process game)")
+    parser.add_argument("--scenario", default=None, help="play this jaxsoccer scenario in this process instead of connecting to a server")
+    parser.add_argument("--trials", type=int, default=5, help="with --scenario: SERVER_DOWN after this many trials")
+    parser.add_argument("--frames-per-trial", type=int, default=1000, help="with --scenario: HFO's --frames-per-trial")
     args = parser.parse_args(argv)
-    if args.seed:
-        random.seed(args.seed)
-    # HFO: hfo_env = hfo.HFOEnvironment()
-    hfo_env = hfo.HFOEnvironment(args.scenario, seed=args.seed or 0, trials=args.trials, frames_per_trial=args.frames_per_trial)
-    # Connect to the server with the specified feature set. See feature sets in hfo.py/hfo.hpp.
-    hfo_env.connectToServer(hfo.HIGH_LEVEL_FEATURE_SET, "bin/teams/base/config/formations-dt", args.port, "localhost", "base_left", False)
+    rng = random.Random(args.seed)
+    if args.scenario is None:
+        env = hfo.HFOEnvironment()  # a game served by python -m jaxsoccer.hfo_server
+    else:
+        env = hfo.HFOEnvironment(args.scenario, seed=args.seed, trials=args.trials, frames_per_trial=args.frames_per_trial)
+    env.connectToServer(hfo.HIGH_LEVEL_FEATURE_SET, "bin/teams/base/config/formations-dt", args.port, "localhost", "base_left", False)
     statuses = []
-    for episode in itertools.count():
+    for trial in itertools.count(1):
         status = hfo.IN_GAME
         while status == hfo.IN_GAME:
-            # Get the vector of state features for the current state
-            state = hfo_env.getState()
-            if int(state[5]) == 1:  # state[5] is 1 when the player can kick the ball
-                if random.random() < 0.5:
-                    hfo_env.act(hfo.SHOOT)
-                else:
-                    hfo_env.act(hfo.DRIBBLE)
-            else:
-                hfo_env.act(hfo.MOVE)
-            # Advance the environment and get the game status
-            status = hfo_env.step()
+            features = env.getState()
+            can_kick = int(features[5]) == 1  # high-level feature 5: the ball is kickable
+            env.act(rng.choice((hfo.SHOOT, hfo.DRIBBLE)) if can_kick else hfo.MOVE)
+            status = env.step()
         statuses.append(status)
-        # Check the outcome of the episode
-        print(("Episode %d ended with %s" % (episode, hfo_env.statusToString(status))))
-        # Quit if the server goes down
+        print(f"Episode {trial} ended with {env.statusToString(status)}")
         if status == hfo.SERVER_DOWN:
-            hfo_env.act(hfo.QUIT)
-            break
-    return statuses
+            env.act(hfo.QUIT)
+            return statuses
 
 
 if __name__ == "__main__":

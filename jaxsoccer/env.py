@@ -9,7 +9,8 @@ or ``(A, k)`` / ``(types (A,), params (A, k))``; ``terminated`` (GOAL, CAPTURED_
 OUT_OF_BOUNDS) and ``truncated`` (OUT_OF_TIME, either of its two rules) are scalars for the whole game. ``step``
 autoresets in the same step: the returned observation and state belong to the next trial, and
 ``info["final_obs"]`` holds the observation of the terminal state (learners bootstrap from it,
-never from the reset observation). ``info`` has the same keys on every step:
+never from the reset observation); the terminal state itself comes from ``step_env`` (no reset)
+followed by ``next_trial``, which together are ``step``. ``info`` has the same keys on every step:
 
 * ``status`` () int32 HFO status (IN_GAME 0, GOAL 1, CAPTURED_BY_DEFENSE 2, OUT_OF_BOUNDS 3,
   OUT_OF_TIME 4); ``final_obs``; ``action_mask`` (A, n) legal actions in the returned state and
@@ -120,6 +121,14 @@ class SoccerEnv:
     def reset_to(self, state: EnvState, params: EnvParams = None):
         """Restart from a given state (e.g. a saved or hand-built one): (obs, state)."""
         return self.observe(state, params), state
+
+    def next_trial(self, key, state: EnvState, params: EnvParams):
+        """``(state, obs)`` of the next trial spawned after ``state`` ends one: what ``step`` does
+        where a trial ended. ``step_env`` then ``next_trial`` (with the two halves of
+        ``jax.random.split(key)``) is ``step`` with the terminal state in hand (``step`` returns the
+        next trial's; a recorder or an analysis of final positions wants this one)."""
+        fresh = self._trial_start_memory(referee.start_trial(key, state, params, self.layout), params)
+        return fresh, self.observe(fresh, params)
 
     def _trial_start_memory(self, state, params: EnvParams):
         lay = self.layout
@@ -235,8 +244,8 @@ class SoccerEnv:
 
         def reset_branch(x):
             k, st, _, _, prm = x
-            fresh = self._trial_start_memory(referee.start_trial(k, st, prm, self.layout), prm)
-            return fresh, self.observe(fresh, prm), self.action_mask(fresh, prm)
+            fresh, o = self.next_trial(k, st, prm)
+            return fresh, o, self.action_mask(fresh, prm)
 
         def keep(x):
             _, st, o, m, _ = x

@@ -3,6 +3,7 @@
     python -m jaxsoccer.viz --run runs/dqn_1v0 --out episode.gif         # greedy trained policy
     python -m jaxsoccer.viz --scenario 2v2 --policy npc --out npc.gif   # scripted players only
     python -m jaxsoccer.viz --scenario 1v1 --policy random --out r.gif  # uniformly random actions
+    python -m jaxsoccer.viz --replay log/trial_*.npz --out trials.gif   # hfo_server --record files
 
 ``--run DIR`` loads a folder written by ``python -m jaxsoccer.train`` (``policy.msgpack``,
 ``policy.json``, ``config.yaml``), rebuilds its env and network and plays the greedy policy of
@@ -11,7 +12,9 @@ as training. Without a run, ``--scenario NAME`` with ``--policy npc`` hands ever
 player to the scripted team of its side (agent2d by default: an all-NPC game), ``--policy random``
 samples the action space. ``--episodes`` episodes are recorded back to back (each episode is a
 fresh game, ``env.reset``), the terminal frame of each held for ``--hold`` seconds; the status bar
-shows the trial, cycle, HFO status and the goals so far. The file is written atomically.
+shows the trial, cycle, HFO status and the goals so far. ``--replay FILE ...`` draws trials
+recorded by ``python -m jaxsoccer.hfo_server --record`` instead (one episode per file, in the
+order given). The file is written atomically.
 
 From Python: :func:`record` returns the frames (and :func:`record_states` the raw states).
 """
@@ -35,6 +38,7 @@ from jaxsoccer.env import SoccerEnv
 from jaxsoccer.evaluate import load_run
 from jaxsoccer.game import spaces as js
 from jaxsoccer.game.state import GOAL, IN_GAME, STATUS_STRINGS
+from jaxsoccer.hfo.replay import load_replay
 from jaxsoccer.render import render_episode, render_state
 from jaxsoccer.util import compile_cache
 
@@ -183,6 +187,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     src = ap.add_mutually_exclusive_group(required=True)
     src.add_argument("--run", help="a folder written by python -m jaxsoccer.train")
     src.add_argument("--scenario", help="a registered scenario (with --policy)")
+    src.add_argument("--replay", nargs="+", metavar="FILE", help="trial files written by python -m jaxsoccer.hfo_server --record")
     ap.add_argument("--policy", default="npc", help=f"without --run: {' or '.join(POLICIES)} (default npc)")
     ap.add_argument("--out", required=True, help="output file: .gif (no ffmpeg needed) or .mp4 (imageio-ffmpeg)")
     ap.add_argument("--episodes", type=int, default=1)
@@ -212,7 +217,18 @@ def main(argv: Optional[List[str]] = None) -> int:
         if args.episodes * args.max_steps > MAX_FRAMES:
             raise ValueError(f"--episodes x --max-steps = {args.episodes * args.max_steps:,} cycles exceeds the {MAX_FRAMES:,} frames one video can hold here")
         key = jax.random.PRNGKey(args.seed)
-        if args.run:
+        if args.replay:
+            eps, env = [], None
+            for path in args.replay:
+                env_i, states = load_replay(path)
+                if env is not None and env_i.layout != env.layout:
+                    raise ValueError(f"--replay {path}: a {env_i.cfg.name} game; the files before it are {env.cfg.name}: draw each game's trials apart")
+                env = env_i
+                eps.append(states)
+            if sum(len(e) for e in eps) > MAX_FRAMES:
+                raise ValueError(f"--replay: {sum(len(e) for e in eps):,} cycles exceed the {MAX_FRAMES:,} frames one video can hold here; pass fewer files")
+            label = f"{env.cfg.name} replay"
+        elif args.run:
             if args.set:
                 raise ValueError("--set applies to --scenario only (a run records its own env)")
             env, params, act, init_carry, push, trainer = run_policy(args.run, args.point, args.policy_seed)

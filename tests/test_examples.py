@@ -58,7 +58,7 @@ def test_hfo_agent_plays_episodes_to_server_down(capsys):
     assert statuses[-1] == hfo.SERVER_DOWN and len(statuses) == 3  # 2 trials, then the server goes down
     assert all(s in (hfo.GOAL, hfo.CAPTURED_BY_DEFENSE, hfo.OUT_OF_BOUNDS, hfo.OUT_OF_TIME) for s in statuses[:-1])
     lines = capsys.readouterr().out.strip().splitlines()
-    assert lines[-1] == "Episode 2 ended with ServerDown" and len(lines) == 3
+    assert lines[-1] == "Episode 3 ended with ServerDown" and len(lines) == 3
 
 
 def test_sb3_train_without_sb3_exits_with_a_message(capsys, monkeypatch):
