@@ -229,10 +229,30 @@ class Trainer:
     def _env_step(self, runner: RunnerState, keys, hp, env_params, acc):
         """:meth:`env_step`, also returning the step's transitions ``(E, A, ...)`` (the replay, when
         there is one, has them already)."""
+        act = self._act(runner, keys, hp)
+        return self._after_step(runner, act, self._vstep(keys[1:], runner.env_state, act[0], env_params), acc)
+
+    def _act(self, runner: RunnerState, keys, hp):
+        """The learner's exploring action: ``(env_action, stored_action, noise, epsilon)``."""
+        return self.learner.act(runner.learner, hp, runner.stack, runner.mask, keys[0], runner.env_steps, runner.noise)
+
+    def _env_step_batched(self, runner: RunnerState, keys, hp, env_params, acc):
+        """:meth:`_env_step` for runners with leading ``(grid point, seed)`` axes (keys ``(P, S, E +
+        1, 2)``, ``hp`` ``(P,)``): acting, storing and statistics vmapped per run, the env step over
+        the flat ``P * S * E`` envs (one batching level on the env's large program instead of
+        three: the same results, a fraction of the tracing)."""
+        P, S = runner.env_steps.shape
+        act = _two(self._act, (0, 0, None), (0, 0, 0))(runner, keys, hp)
+        flat = lambda x: x.reshape((P * S * self.E,) + x.shape[3:])
+        out = self._vstep(flat(keys[:, :, 1:]), jax.tree_util.tree_map(flat, runner.env_state), jax.tree_util.tree_map(flat, act[0]), env_params)
+        out = jax.tree_util.tree_map(lambda x: x.reshape((P, S, self.E) + x.shape[1:]), out)
+        return _two(self._after_step, 0, 0)(runner, act, out, acc)
+
+    def _after_step(self, runner: RunnerState, act, out, acc):
+        """Store, stack and count one env step's outcome ``out`` of the actions ``act``."""
         E, A = self.E, self.num_agents
-        act_key, env_keys = keys[0], keys[1:]
-        env_action, stored, noise, eps = self.learner.act(runner.learner, hp, runner.stack, runner.mask, act_key, runner.env_steps, runner.noise)
-        obs, env_state, reward, term, trunc, info = self._vstep(env_keys, runner.env_state, env_action, env_params)
+        env_action, stored, noise, eps = act
+        obs, env_state, reward, term, trunc, info = out
         obs = obs.astype(self.obs_dtype)
         reward = reward.astype(jnp.float32)
         done = term | trunc
@@ -317,11 +337,7 @@ class Trainer:
     def _rollout_iteration(self, hp, env_params, carry, _):
         """On-policy (PQN): ``rollout_steps`` env steps, then the learner's update on the rollout."""
         runner, acc = carry
-        E, T = self.E, self.cfg.algo.pqn.rollout_steps
-        key, sub = jax.random.split(runner.key)
-        keys = jax.random.split(sub, T * (E + 1) + 1)
-        step_keys = keys[: T * (E + 1)].reshape((T, E + 1) + keys.shape[1:])
-        runner = runner.replace(key=key)
+        runner, step_keys, upd_key = self._iteration_keys(runner)
 
         def one_step(c, k):
             stack = c[0].stack
@@ -329,6 +345,10 @@ class Trainer:
             return (r, a), (stack, row)
 
         (runner, acc), (stacks, rows) = jax.lax.scan(one_step, (runner, acc), step_keys)
+        return self._rollout_update(hp, runner, acc, stacks, rows, upd_key), None
+
+    def _rollout_update(self, hp, runner, acc, stacks, rows, key):
+        """The learner's update on a rollout (``stacks`` and ``rows`` with a leading step axis)."""
         ro = Rollout(
             stack=stacks,
             action=rows.action,
@@ -339,24 +359,62 @@ class Trainer:
             truncated=rows.truncated,
             untouched=rows.untouched,
         )
-        new_ls, info = self.learner.update(runner.learner, hp, ro, keys[-1])
+        new_ls, info = self.learner.update(runner.learner, hp, ro, key)
         ready = runner.env_steps >= self.cfg.algo.learning_starts
         acc = dict(acc)
         acc["updates"] = acc["updates"] + jnp.where(ready, self.learner.updates_per_iteration, 0).astype(jnp.int32)
         for k in info:
             acc[k] = acc[k] + jnp.where(ready, info[k], 0.0).astype(jnp.float32)
-        return (runner.replace(learner=common.tree_where(ready, new_ls, runner.learner)), acc), None
+        return runner.replace(learner=common.tree_where(ready, new_ls, runner.learner)), acc
+
+    def _iteration_keys(self, runner: RunnerState):
+        """One iteration's keys of a run: ``(runner with its next key, env-step keys (steps, E + 1,
+        2), update keys)``; the same stream as :meth:`_iteration` / :meth:`_rollout_iteration` draw."""
+        E = self.E
+        steps = self.cfg.algo.pqn.rollout_steps if self.on_policy else self.cfg.algo.train_every
+        extra = 1 if self.on_policy else self.cfg.algo.gradient_steps * 3
+        key, sub = jax.random.split(runner.key)
+        keys = jax.random.split(sub, steps * (E + 1) + extra)
+        step_keys = keys[: steps * (E + 1)].reshape((steps, E + 1) + keys.shape[1:])
+        upd = keys[-1] if self.on_policy else keys[steps * (E + 1) :].reshape((extra // 3, 3) + keys.shape[1:])
+        return runner.replace(key=key), step_keys, upd
+
+    def _iteration_batched(self, hp, env_params, carry, _):
+        """:meth:`_iteration` for ``(grid point, seed)``-batched runners, env steps over the flat batch."""
+        runner, acc = carry
+        runner, step_keys, upd_keys = _two(self._iteration_keys, 0, 0)(runner)
+        step_keys = jnp.moveaxis(step_keys, 2, 0)  # (steps, P, S, E + 1, 2)
+
+        def one_step(c, k):
+            stack = c[0].stack
+            r, a, row = self._env_step_batched(c[0], k, hp, env_params, c[1])
+            return (r, a), (stack, row)
+
+        if self.on_policy:
+            (runner, acc), (stacks, rows) = jax.lax.scan(one_step, (runner, acc), step_keys)
+            per_run = lambda x: jnp.moveaxis(x, 0, 2)  # the step axis after (P, S)
+            stacks, rows = jax.tree_util.tree_map(per_run, (stacks, rows))
+            upd = lambda r, a, st, ro, k, h: self._rollout_update(h, r, a, st, ro, k)
+            return _two(upd, (0, 0, 0, 0, 0, None), 0)(runner, acc, stacks, rows, upd_keys, hp), None
+        if step_keys.shape[0] == 1:
+            runner, acc, _ = self._env_step_batched(runner, step_keys[0], hp, env_params, acc)
+        else:
+            (runner, acc), _ = jax.lax.scan(one_step, (runner, acc), step_keys)
+
+        def updates(r, k, h, a):
+            if k.shape[0] == 1:
+                return self.update_step(r, k[0], h, a)
+            (r, a), _ = jax.lax.scan(lambda c, kk: (self.update_step(c[0], kk, h, c[1]), None), (r, a), k)
+            return r, a
+
+        return _two(updates, (0, 0, None, 0), 0)(runner, upd_keys, hp, acc), None
 
     def _iteration(self, hp, env_params, carry, _):
         if self.on_policy:
             return self._rollout_iteration(hp, env_params, carry, _)
         runner, acc = carry
-        E, te, gs = self.E, self.cfg.algo.train_every, self.cfg.algo.gradient_steps
-        key, sub = jax.random.split(runner.key)
-        keys = jax.random.split(sub, te * (E + 1) + gs * 3)
-        step_keys = keys[: te * (E + 1)].reshape((te, E + 1) + keys.shape[1:])
-        upd_keys = keys[te * (E + 1) :].reshape((gs, 3) + keys.shape[1:])
-        runner = runner.replace(key=key)
+        te, gs = self.cfg.algo.train_every, self.cfg.algo.gradient_steps
+        runner, step_keys, upd_keys = self._iteration_keys(runner)
 
         def one_step(c, k):
             return self.env_step(c[0], k, hp, env_params, c[1]), None
@@ -413,6 +471,15 @@ class Trainer:
         (runner, acc), _ = jax.lax.scan(functools.partial(self._iteration, hp, env_params), (runner, self._zero_acc()), None, length=self.iters_per_chunk)
         return runner, self._finalize(acc, runner)
 
+    def chunk_batched(self, runner: RunnerState, hp: H.HParams, env_params=None):
+        """:meth:`chunk` vmapped over ``(grid point, seed)`` (runner leaves ``(P, S, ...)``, ``hp``
+        ``(P,)``), with every env step over the flat batch of all runs' envs (the same results)."""
+        env_params = self.env_params if env_params is None else env_params
+        P, S = runner.env_steps.shape
+        acc = jax.tree_util.tree_map(lambda x: jnp.broadcast_to(x, (P, S) + x.shape), self._zero_acc())
+        (runner, acc), _ = jax.lax.scan(functools.partial(self._iteration_batched, hp, env_params), (runner, acc), None, length=self.iters_per_chunk)
+        return runner, _two(self._finalize, 0, 0)(acc, runner)
+
     def train(self, key, hp: Optional[H.HParams] = None, env_params=None):
         """The whole run for one seed: ``(runner, metrics with a leading chunk axis)``."""
         hp = self.default_hparams() if hp is None else hp
@@ -464,8 +531,11 @@ class Trainer:
         two = lambda f, a, b: jax.vmap(jax.vmap(f, a), b)
         # per name: the vmapped function of a trainer, the number of leading batch axes of each
         # argument ((point, seed) = 2, point = 1, unbatched = 0), the env count of its env steps
-        if name in ("init", "chunk", "train", "train_over_envs"):
-            method = {"init": "init", "chunk": "chunk"}.get(name, "train")
+        if name == "chunk":  # the env steps over the flat batch of every run's envs
+            build = lambda t: t.chunk_batched
+            axes, envs = (2, 1, 0), self.E
+        elif name in ("init", "train", "train_over_envs"):
+            method = "init" if name == "init" else "train"
             e_axis = 0 if name == "train_over_envs" else None
             build = lambda t: two(getattr(t, method), (0, None, None), (0, 0, e_axis))
             axes, envs = (2, 1, 1 if name == "train_over_envs" else 0), (None if name == "init" else self.E)
@@ -488,6 +558,11 @@ class Trainer:
         )
         self._jit_cache[ck] = jf
         return jf
+
+
+def _two(f, inner, outer):
+    """``f`` vmapped over a seed axis (``inner`` in_axes) inside a grid-point axis (``outer``)."""
+    return jax.vmap(jax.vmap(f, inner), outer)
 
 
 def static_key(cfg: C.Config) -> str:
