@@ -46,7 +46,7 @@ from jax.experimental import checkify
 from jaxsoccer import physics as ph
 from jaxsoccer.behaviours import SkillContext
 from jaxsoccer.game import actions as act
-from jaxsoccer.game import features, referee, rewards, spaces
+from jaxsoccer.game import features, hooks, referee, rewards, spaces
 from jaxsoccer.game import scripted as npc
 from jaxsoccer.game.params import EnvConfig, EnvParams
 from jaxsoccer.game.state import GOAL, IN_GAME, OUT_OF_TIME, EnvState
@@ -64,6 +64,11 @@ class SoccerEnv:
         self.num_agents = self.layout.num_agents
         self.action_spec = act.make_spec(cfg, self.layout)
         rewards.term_names(cfg.reward)  # validates the reward name
+        if cfg.spawn != "hfo" and hooks.get("spawn", cfg.spawn) is None:
+            custom = hooks.registered("spawn")
+            raise ValueError(
+                f"unknown spawn {cfg.spawn!r}; 'hfo' or a registered spawn hook ({', '.join(custom) if custom else 'none registered'}; jaxsoccer.register_spawn(name, fn) adds one)"
+            )
 
     # ------------------------------------------------------------------------------ params
     def default_params(self, **overrides) -> EnvParams:
@@ -114,7 +119,7 @@ class SoccerEnv:
 
     def reset(self, key, params: EnvParams):
         """A new game: fresh world, first trial spawned; returns (obs, state)."""
-        state = referee.new_state(key, params, self.layout)
+        state = referee.new_state(key, params, self.layout, spawn_name=self.cfg.spawn)
         state = self._trial_start_memory(state, params)
         return self.observe(state, params), state
 
@@ -127,7 +132,7 @@ class SoccerEnv:
         where a trial ended. ``step_env`` then ``next_trial`` (with the two halves of
         ``jax.random.split(key)``) is ``step`` with the terminal state in hand (``step`` returns the
         next trial's; a recorder or an analysis of final positions wants this one)."""
-        fresh = self._trial_start_memory(referee.start_trial(key, state, params, self.layout), params)
+        fresh = self._trial_start_memory(referee.start_trial(key, state, params, self.layout, self.cfg.spawn), params)
         return fresh, self.observe(fresh, params)
 
     def _trial_start_memory(self, state, params: EnvParams):
@@ -193,11 +198,17 @@ class SoccerEnv:
         status, new = referee.analyse(state, world, params, lay)
         sides = [lay.side[s] for s in lay.agent_slots]
         scorer = jnp.where(status == GOAL, state.holder, -1)  # the referee credits the goal to the holder
-        terms, mem = rewards.compute(self.cfg.reward, state.reward_mem, world, status, lay.agent_slots, sides, physics=params.physics, scorer=scorer)
+        custom = self.cfg.reward not in rewards.REWARD_SETS  # a reward hook (game.hooks), called below
+        if custom:
+            terms, mem = {}, state.reward_mem
+        else:
+            terms, mem = rewards.compute(self.cfg.reward, state.reward_mem, world, status, lay.agent_slots, sides, physics=params.physics, scorer=scorer)
         if self.num_agents:  # the agents' queued intentions (behaviours.agent_dribble)
             npc_mem = npc_mem.at[jnp.asarray(lay.agent_slots), act.INTENT_COLUMNS].set(intents.astype(npc_mem.dtype))
             npc_mem = npc.hear_passes(npc_mem, said, lay, self.cfg.offense_team)
         new = new.replace(reward_mem=mem, last_action_ok=ok, npc_memory=npc_mem)
+        if custom:
+            terms = rewards.hook_terms(self.cfg.reward, state, new, status, params, self.num_agents)
         reward = sum(terms.values()) if terms else jnp.zeros((self.num_agents,), jnp.float32)
         terminated = (status != IN_GAME) & (status != OUT_OF_TIME)
         truncated = status == OUT_OF_TIME

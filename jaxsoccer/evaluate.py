@@ -330,7 +330,15 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument("--seed", type=int, default=None, help="evaluation seed (default: the run's train.seed)")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
     ap.add_argument("--output", default=None, help="report path (default: RUN/eval.json; with --compare: compare_A_vs_B.json in the current folder)")
+    ap.add_argument(
+        "--import", dest="imports", action="append", default=[], metavar="MODULE", help="import a module first (the run's own env.imports are imported anyway)"
+    )
     args = ap.parse_args(argv)
+    try:
+        C.import_modules(args.imports)
+    except ValueError as e:
+        print(f"error: --import: {e}", file=sys.stderr)
+        return 2
     if args.compare:
         try:
             result = compare_runs(*args.compare)

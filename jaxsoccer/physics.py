@@ -24,12 +24,14 @@ v19 deferred dash gives the same result as v15's immediate dash, so it needs no 
 Differentiability contract (``jax.grad`` is pathwise, for a fixed key and a fixed outcome of every
 discrete event):
 
-* smooth: dash power and (with ``dash_angle_step = 0``) direction, turn moment, kick power and
-  direction, tackle direction, initial positions and velocities, through decay, integration and the
-  kick's distance/angle rate;
+* smooth: dash power, turn moment, kick power and direction, tackle direction, initial positions
+  and velocities, through decay, integration and the kick's distance/angle rate; the dash
+  direction (with ``dash_angle_step = 0``) is piecewise smooth: its rate uses ``|direction|``,
+  kinked at 0 and +-90 degrees, where autodiff gives one side's derivative;
 * zero gradient: the kickable gate, tackle/catch success, the catch teleport target's dependence
-  on the ball is smooth but the decision is not, quantised dash directions (45 degrees in v15:
-  the gradient w.r.t. the direction is exactly 0), the power / moment argument clamps outside their
+  on the ball is smooth but the decision is not, quantised dash directions (45 degrees in v15,
+  the default: the gradient w.r.t. the direction is exactly 0, and a gradient through a real dash
+  warns once), the power / moment argument clamps outside their
   ranges, the acceleration and speed clamps when they bind (the gradient is that of the clamped
   vector), stamina floors and the dash's stamina limit;
 * undefined at, finite near: collision onsets (the hard overlap test and the ``v <- -0.1 v`` flip
@@ -39,10 +41,12 @@ discrete event):
 
 from __future__ import annotations
 
+import warnings
 from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+from jax.custom_derivatives import SymbolicZero
 
 from jaxsoccer.sim.collisions import post_bounce, resolve_collisions
 from jaxsoccer.sim.params import PhysicsParams
@@ -174,15 +178,55 @@ def _relative(world: World, params: PhysicsParams, pp) -> Relative:
     return Relative(r=r, dist=safe_norm(r), rdir=vec_angle(r), psize=pp(params.player_size), speed_rate=speed_rate)
 
 
+DASH_DIRECTION_WARNING = (
+    "jaxsoccer: a gradient flows through the dash direction, which is quantised to "
+    "PhysicsParams.dash_angle_step degrees (HFO v15's default: 45): where that step is > 0 the "
+    "derivative w.r.t. the direction is exactly 0. Set dash_angle_step=0 for a piecewise-smooth "
+    "direction (kinks at 0 and +-90 degrees, from the dash rate's |direction|)."
+)
+_warned = {"dash_direction": False}
+
+
+def _warn_dash_direction(quantised_dash) -> None:
+    if bool(quantised_dash) and not _warned["dash_direction"]:
+        _warned["dash_direction"] = True  # once per process
+        warnings.warn(DASH_DIRECTION_WARNING, stacklevel=2)
+
+
+@jax.custom_jvp
+def quantise_dash_direction(ddir, step, dashing):
+    """The dash direction rounded to multiples of ``step`` degrees (unchanged when ``step`` is 0);
+    ``dashing`` (bool, ``ddir``'s shape): who dashes this cycle (only they get the warning)."""
+    step_ok = step >= 1e-10
+    sstep = jnp.where(step_ok, step, 1.0)
+    return jnp.where(step_ok, sstep * jnp.round(ddir / sstep), ddir)
+
+
+def _quantise_jvp(primals, tangents):
+    ddir, step, dashing = primals
+    t_dir, t_step, _ = tangents
+    out = quantise_dash_direction(ddir, step, dashing)
+    step_ok = step >= 1e-10
+    # d/dstep of step * round(dir / step) is round(dir / step) (the round itself is flat)
+    via_step = jnp.zeros_like(out) if isinstance(t_step, SymbolicZero) else jnp.where(step_ok, jnp.round(ddir / jnp.where(step_ok, step, 1.0)) * t_step, 0.0)
+    if isinstance(t_dir, SymbolicZero):
+        return out, via_step
+    # differentiated w.r.t. a dash direction: warn (at run time, once) when a player really dashes
+    # with a quantised direction, where that derivative is 0
+    jax.debug.callback(_warn_dash_direction, jnp.any(step_ok & dashing))
+    return out, via_step + jnp.where(step_ok, jnp.zeros_like(t_dir), t_dir)
+
+
+quantise_dash_direction.defjvp(_quantise_jvp, symbolic_zeros=True)
+
+
 def dash(world: World, commands: Commands, params: PhysicsParams, on, pp):
     """Dash (spec 5.1): ``(acceleration (P, 2), stamina (P,), slowness (P,))``; the stamina cost is
     paid now, the acceleration goes to the move."""
     dt = world.pos.dtype
     power = jnp.clip(commands.power, params.min_dash_power, params.max_dash_power)
     ddir = jnp.clip(commands.angle, params.min_dash_angle, params.max_dash_angle)
-    step_ok = jnp.asarray(params.dash_angle_step) >= 1e-10
-    sstep = jnp.where(step_ok, params.dash_angle_step, 1.0)
-    ddir = jnp.where(step_ok, sstep * jnp.round(ddir / sstep), ddir)
+    ddir = quantise_dash_direction(ddir, jnp.asarray(params.dash_angle_step, ddir.dtype), jnp.broadcast_to(on, ddir.shape))
     back = power < 0
     cost = jnp.where(back, -2.0 * power, power)
     cost = jnp.minimum(cost, world.stamina + pp(params.extra_stamina))

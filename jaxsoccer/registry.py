@@ -10,9 +10,11 @@ from __future__ import annotations
 
 import dataclasses
 import difflib
+import re
 from typing import Callable, Dict
 
 from jaxsoccer.env import SoccerEnv
+from jaxsoccer.game import hooks, rewards
 from jaxsoccer.game.params import EnvConfig, EnvParams
 from jaxsoccer.game.scenarios import SCENARIOS
 from jaxsoccer.physics import PhysicsParams
@@ -35,6 +37,32 @@ def registered() -> list:
     return sorted(_REGISTRY)
 
 
+def _hook_names(overrides: dict) -> dict:
+    """``reward`` / ``spawn`` overrides given as functions, registered (game.hooks) and replaced by
+    their names, so the EnvConfig stays a hashable, serialisable config."""
+    out = dict(overrides)
+    if callable(out.get("reward")):
+        out["reward"] = rewards.register_reward(hooks.hook_name(out["reward"]), out["reward"], overwrite=True)
+    if callable(out.get("spawn")):
+        out["spawn"] = hooks.register_spawn(hooks.hook_name(out["spawn"]), out["spawn"], overwrite=True)
+    return out
+
+
+def sized_name(base: EnvConfig, cfg: EnvConfig) -> str:
+    """``cfg``'s scenario name when its team sizes were overridden on ``base``: the base name with
+    its "NvM" replaced by the new totals (``2v2`` + one more scripted attacker: ``3v2``) and, when
+    the controlled players changed too, ``_agents{offense}v{defense}`` appended."""
+    sizes = ("offense_agents", "offense_npcs", "defense_agents", "defense_npcs", "agent_play_goalie")
+    if all(getattr(base, f) == getattr(cfg, f) for f in sizes) or cfg.name != base.name:
+        return cfg.name
+    n_off, n_def = cfg.offense_agents + cfg.offense_npcs, cfg.defense_agents + cfg.defense_npcs
+    totals = f"{n_off}v{n_def}"
+    name = re.sub(r"\d+v\d+", totals, base.name, count=1) if re.search(r"\d+v\d+", base.name) else f"{base.name}_{totals}"
+    if (cfg.offense_agents, cfg.defense_agents, cfg.agent_play_goalie) != (base.offense_agents, base.defense_agents, base.agent_play_goalie):
+        name += f"_agents{cfg.offense_agents}v{cfg.defense_agents}" + ("g" if cfg.agent_play_goalie else "")
+    return name
+
+
 def make_from_config(cfg: EnvConfig, **param_overrides):
     """``(env, params)`` for an ``EnvConfig``; keyword overrides of EnvParams / PhysicsParams fields."""
     env = SoccerEnv(cfg)
@@ -46,11 +74,13 @@ def scenario_factory(base: EnvConfig, **param_defaults):
     others are parameter overrides on top of ``param_defaults``."""
 
     def factory(**overrides):
+        overrides = _hook_names(overrides)
         cfg_over = {k: v for k, v in overrides.items() if k in _CFG_FIELDS}
         par_over = {k: v for k, v in overrides.items() if k not in _CFG_FIELDS}
         merged = dict(param_defaults)
         merged.update(par_over)
-        return make_from_config(dataclasses.replace(base, **cfg_over), **merged)
+        cfg = dataclasses.replace(base, **cfg_over)
+        return make_from_config(cfg.replace(name=sized_name(base, cfg)), **merged)
 
     factory.override_keys = OVERRIDE_KEYS
     return factory
@@ -104,7 +134,9 @@ def make(name_or_config, **overrides):
             raise ValueError(f"unknown scenario {name_or_config!r}; registered: {', '.join(sorted(_REGISTRY))}")
         return _REGISTRY[name_or_config](**overrides)
     if isinstance(name_or_config, EnvConfig):
-        return make_from_config(name_or_config, **overrides)
+        overrides = _hook_names(overrides)
+        cfg_over = {k: overrides.pop(k) for k in ("reward", "spawn") if k in overrides}
+        return make_from_config(name_or_config.replace(**cfg_over), **overrides)
     raise ValueError(f"make() takes a scenario name or an EnvConfig, got {type(name_or_config).__name__}")
 
 

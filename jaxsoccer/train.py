@@ -551,6 +551,14 @@ def build_parser() -> argparse.ArgumentParser:
     ap.add_argument("--resume", action="store_true", help="continue the checkpointed run in --out")
     ap.add_argument("--force", action="store_true", help="overwrite a non-empty --out")
     ap.add_argument("--no-progress", action="store_true", help="no progress bar")
+    ap.add_argument(
+        "--import",
+        dest="imports",
+        action="append",
+        default=[],
+        metavar="MODULE",
+        help="import a module (name or .py path) first, to register your scenarios / rewards / spawns (repeatable; recorded in env.imports)",
+    )
     return ap
 
 
@@ -561,7 +569,8 @@ def main(argv: Optional[List[str]] = None) -> int:
     if args.seeds is not None:
         sets.append(f"train.seeds={args.seeds}")
     try:
-        cfg = C.load_config(args.config, sets)
+        C.import_modules(args.imports)
+        cfg = C.with_imports(C.load_config(args.config, sets), args.imports)
         if args.out is not None and not args.out.strip():
             raise RunDirError("--out '' names no folder; give a path, or leave --out out for runs/<config name>")
         out = args.out or os.path.join("runs", os.path.splitext(os.path.basename(args.config))[0])

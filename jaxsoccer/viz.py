@@ -32,15 +32,14 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxsoccer import registry
-from jaxsoccer.algos import common
 from jaxsoccer.algos.config import parse_scalar
-from jaxsoccer.env import SoccerEnv
-from jaxsoccer.evaluate import load_run
 from jaxsoccer.game import spaces as js
 from jaxsoccer.game.state import GOAL, IN_GAME, STATUS_STRINGS
 from jaxsoccer.hfo.replay import load_replay
+from jaxsoccer.policies import load_policy
 from jaxsoccer.render import render_episode, render_state
 from jaxsoccer.util import compile_cache
+from jaxsoccer.util.imports import import_modules
 
 POLICIES = ("npc", "random")
 
@@ -86,37 +85,11 @@ def _zeros_action(space):
 
 def run_policy(run_dir: str, point: int = 0, seed: int = 0):
     """``(env, params, act, init_carry, push, trainer)`` for the greedy policy of a training run
-    folder. The policy reads a carry, the frame stack: ``init_carry(obs)`` starts it,
-    ``act(key, obs, state, carry) -> action`` and ``push(carry, obs) -> carry`` after each step."""
-
-    trainer, policy, meta = load_run(run_dir)
-    if not isinstance(trainer.env, SoccerEnv):
-        raise ValueError(
-            f"{run_dir} was trained on {trainer.cfg.env.scenario!r}, which is not a soccer game "
-            f"(a probe MDP has no pitch to draw); record a run of a soccer scenario, e.g. "
-            f"python -m jaxsoccer.train --config configs/smoke.yaml --out DIR"
-        )
-    n_points, n_seeds = jax.tree_util.tree_leaves(policy)[0].shape[:2]
-    if not 0 <= point < n_points:
-        raise ValueError(f"--point {point} out of range: the run has {n_points} grid point(s)")
-    if not 0 <= seed < n_seeds:
-        raise ValueError(f"--policy-seed {seed} out of range: the run has {n_seeds} seed(s)")
-    params_net = jax.tree.map(lambda x: jnp.asarray(x[point, seed]), policy)
-    env, env_params, k = trainer.env, trainer.env_params, trainer.k
-    dtype = trainer.obs_dtype
-
-    def init_carry(obs):
-        return common.stack_reset(obs[None].astype(dtype), k)
-
-    def act(key, obs, state, stack):
-        mask = env.action_mask(state, env_params)[None] if trainer.has_mask else jnp.ones((1, trainer.num_agents, 1), bool)
-        a = trainer.learner.greedy(params_net, stack, mask)
-        return jax.tree.map(lambda x: x[0], a)
-
-    def push(stack, obs):
-        return common.stack_push(stack, obs[None].astype(dtype))
-
-    return env, env_params, act, init_carry, push, trainer
+    folder (:func:`jaxsoccer.load_policy`). The policy reads a carry, the frame stack:
+    ``init_carry(obs)`` starts it, ``act(key, obs, state, carry) -> action`` and ``push(carry, obs)
+    -> carry`` after each step."""
+    pol = load_policy(run_dir, point, seed)
+    return pol.env, pol.params, pol.step, pol.init_carry, pol.push, pol.trainer
 
 
 def record_states(env, params, act, key, episodes: int = 1, max_steps: int = 1000, init_carry=None, push=None):
@@ -201,9 +174,11 @@ def main(argv: Optional[List[str]] = None) -> int:
     ap.add_argument(
         "--set", action="append", default=[], metavar="KEY=VALUE", help="--scenario: jaxsoccer.make override (repeatable), e.g. --set frames_per_trial=200"
     )
+    ap.add_argument("--import", dest="imports", action="append", default=[], metavar="MODULE", help="import a module first (registers your scenarios / hooks)")
     args = ap.parse_args(argv)
     compile_cache.enable()  # JAX's persistent compilation cache (JAXSOCCER_COMPILATION_CACHE=0: off)
     try:
+        import_modules(args.imports)
         if os.path.splitext(args.out)[1].lower() not in (".gif", ".mp4"):
             raise ValueError(f"--out {args.out}: use a .gif or .mp4 file name")
         if os.path.isdir(args.out):

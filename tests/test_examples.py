@@ -73,3 +73,21 @@ def test_sb3_train_dqn_runs():
     pytest.importorskip("stable_baselines3")
     out = _load("sb3_train").main(["--timesteps", "300", "--learning-starts", "100", "--frames-per-trial", "100", "--eval-episodes", "2"])
     assert 0.0 <= out["goal_rate"] <= 1.0 and out["episodes"] == 2
+
+
+def test_research_hooks_penalty_spawn_and_progress_reward(capsys):
+    out = _load("research_hooks").main(["--games", "8", "--steps", "120", "--spread", "1.0"])
+    assert out["hand-written_episodes"] >= 8 and out["random legal_episodes"] >= 8
+    assert out["hand-written"] > out["random legal"]  # shooting from the penalty spot beats random
+    assert out["hand-written_return"] > 0  # the ball progresses towards the goal on average
+    assert "goal rate" in capsys.readouterr().out
+
+
+@pytest.mark.slow  # the API it shows is tested in test_research_api.py::test_load_policy_gives_a_jittable_greedy_act
+def test_load_policy_example_plays_a_saved_run(tmp_path, capsys):
+    from test_research_api import _fake_run
+
+    run, _, _ = _fake_run(str(tmp_path / "run"))
+    out = _load("load_policy").main(["--run", run, "--games", "2", "--steps", "50"])
+    assert 0.0 <= out["goal_rate"] <= 1.0 or out["episodes"] == 0
+    assert "goal rate" in capsys.readouterr().out

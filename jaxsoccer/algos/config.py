@@ -23,6 +23,8 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import yaml
 
+from jaxsoccer.util.imports import import_modules
+
 
 class ConfigError(ValueError):
     """A config key, value or file is invalid; the message names the key path and what is allowed."""
@@ -248,6 +250,9 @@ class EnvSection:
     scenario: str = _f("1v0", lambda v: None if v else "a non-empty scenario name")
     overrides: Tuple[Tuple[str, Any], ...] = _f((), None, "keyword overrides for make()")
     defense: Optional[bool] = _f(None, None, "report defense_success_rate; null: scenario starts with 'defense'")
+    imports: Tuple[str, ...] = _f(
+        (), None, "modules (names or .py paths) imported before the env is built: they register scenarios, reward / spawn hooks, torsos"
+    )
 
     def overrides_dict(self) -> Dict[str, Any]:
         return {k: _thaw(v) for k, v in self.overrides}
@@ -358,6 +363,12 @@ def _coerce(path: str, value, tp):
         if not isinstance(value, str):
             raise ConfigError(f"{path}: expected a string, got {value!r}")
         return value
+    if origin is tuple and len(args) == 2 and args[1] is Ellipsis and args[0] is str:
+        if isinstance(value, str):
+            value = [value]
+        if not isinstance(value, (list, tuple)):
+            raise ConfigError(f"{path}: expected a list of strings, got {value!r}")
+        return tuple(_coerce(f"{path}[{i}]", x, str) for i, x in enumerate(value))
     if origin is tuple and len(args) == 2 and args[1] is Ellipsis and args[0] is int:
         if not isinstance(value, (list, tuple)):
             raise ConfigError(f"{path}: expected a list of integers, got {value!r}")
@@ -476,8 +487,18 @@ def _cross_checks(cfg: Config):
 def from_dict(raw) -> Config:
     """Validate a nested dict (as read from YAML) into a :class:`Config`."""
     cfg = _build(Config, raw, "")
+    try:
+        import_modules(cfg.env.imports)  # they register what the env section names
+    except ValueError as e:
+        raise ConfigError(f"env.imports: {e}") from None
     _cross_checks(cfg)
     return cfg
+
+
+def with_imports(cfg: Config, modules: Sequence[str]) -> Config:
+    """``cfg`` with ``modules`` (already imported, e.g. by ``--import``) added to ``env.imports``."""
+    extra = tuple(m for m in modules if m not in cfg.env.imports)
+    return dataclasses.replace(cfg, env=dataclasses.replace(cfg.env, imports=cfg.env.imports + extra)) if extra else cfg
 
 
 def to_dict(cfg) -> Dict[str, Any]:

@@ -82,6 +82,9 @@ class EnvConfig:
     # check naming the agents and the action instead of becoming no command; run the step under
     # ``checkify.checkify(jax.jit(env.step))`` and call ``err.throw()`` (eager calls raise at once)
     check_actions: bool = False
+    # where trials start: 'hfo' (HFO's spawn, spec 1.2) or a spawn hook registered by name
+    # (jaxsoccer.register_spawn / make(..., spawn=fn); see jaxsoccer.game.hooks)
+    spawn: str = "hfo"
 
     def __post_init__(self):
         for fld in dataclasses.fields(self):

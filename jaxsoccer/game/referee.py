@@ -14,6 +14,7 @@ import jax.numpy as jnp
 
 from jaxsoccer import physics as ph
 from jaxsoccer.behaviours.context import MEMORY_WIDTH
+from jaxsoccer.game import hooks
 from jaxsoccer.game.params import EnvParams, Layout
 from jaxsoccer.game.state import CAPTURED_BY_DEFENSE, GOAL, IN_GAME, OUT_OF_BOUNDS, OUT_OF_TIME, EnvState, EpisodeStats, RewardMemory
 from jaxsoccer.sim import field
@@ -87,9 +88,37 @@ def spawn(key, world: ph.World, params: EnvParams, layout: Layout) -> ph.World:
     return w.replace(vel=jnp.zeros_like(w.vel))
 
 
-def start_trial(key, state: EnvState, params: EnvParams, layout: Layout) -> EnvState:
-    """Spawn a new trial from ``state`` (keeping body angles and countdowns) and reset counters."""
-    w = spawn(key, state.world, params, layout)
+def hooked_spawn(name: str, key, world: ph.World, params: EnvParams, layout: Layout) -> ph.World:
+    """The trial reset of the spawn hook registered as ``name`` (see :mod:`jaxsoccer.game.hooks`):
+    its ball and player positions (and velocities / body angles where it gives them), stamina
+    recovered as in HFO's reset."""
+    fn = hooks.get("spawn", name)
+    if fn is None:
+        raise ValueError(f"unknown spawn {name!r}; 'hfo' or a registered spawn hook: {', '.join(hooks.registered('spawn')) or 'none registered'}")
+    out = fn(key, params, layout)
+    if not isinstance(out, dict) or not {"ball_pos", "pos"} <= set(out):
+        raise ValueError(f"spawn hook {name!r} must return a dict with 'ball_pos' (2,) and 'pos' (P, 2), got {type(out).__name__}")
+    extra = sorted(set(out) - set(hooks.SPAWN_KEYS))
+    if extra:
+        raise ValueError(f"spawn hook {name!r} returned unknown key(s) {extra}; allowed: {', '.join(hooks.SPAWN_KEYS)}")
+    P, dt = layout.num_players, world.pos.dtype
+    want = {"ball_pos": (2,), "ball_vel": (2,), "pos": (P, 2), "vel": (P, 2), "body": (P,)}
+    for k, v in out.items():
+        if jnp.shape(v) != want[k]:
+            raise ValueError(f"spawn hook {name!r}: {k} has shape {jnp.shape(v)}; this game ({P} players) needs {want[k]}")
+    w = ph.place(world, jnp.asarray(out["pos"], dt), ball_pos=jnp.asarray(out["ball_pos"], dt), recover=True, params=params.physics)
+    w = w.replace(vel=jnp.asarray(out["vel"], dt) if "vel" in out else jnp.zeros_like(w.vel))
+    if "ball_vel" in out:
+        w = w.replace(ball_vel=jnp.asarray(out["ball_vel"], dt))
+    if "body" in out:
+        w = w.replace(body=jnp.asarray(out["body"], dt))
+    return w
+
+
+def start_trial(key, state: EnvState, params: EnvParams, layout: Layout, spawn_name: str = "hfo") -> EnvState:
+    """Spawn a new trial from ``state`` (keeping body angles and countdowns) and reset counters;
+    ``spawn_name``: HFO's spawn (``"hfo"``) or a registered spawn hook."""
+    w = spawn(key, state.world, params, layout) if spawn_name == "hfo" else hooked_spawn(spawn_name, key, state.world, params, layout)
     w = w.replace(
         coll_ball=jnp.zeros_like(w.coll_ball),
         coll_player=jnp.zeros_like(w.coll_player),
@@ -217,7 +246,7 @@ def analyse(state: EnvState, world: ph.World, params: EnvParams, layout: Layout)
     return status, new
 
 
-def new_state(key, params: EnvParams, layout: Layout, dtype=None) -> EnvState:
+def new_state(key, params: EnvParams, layout: Layout, dtype=None, spawn_name: str = "hfo") -> EnvState:
     """The state at the start of the first trial: a fresh world (body angles uniform in [-pi, pi),
     since there is no previous trial to inherit them from), counters zero, first trial spawned."""
 
@@ -234,4 +263,4 @@ def new_state(key, params: EnvParams, layout: Layout, dtype=None) -> EnvState:
         npc_memory=jnp.zeros((P, MEMORY_WIDTH), w.pos.dtype),
         reward_mem=RewardMemory.zeros(A),
     )
-    return start_trial(ks, st, params, layout)
+    return start_trial(ks, st, params, layout, spawn_name)

@@ -29,6 +29,7 @@ from typing import Dict
 import jax.numpy as jnp
 
 from jaxsoccer.behaviours.context import hfo_kickable_distance
+from jaxsoccer.game import hooks
 from jaxsoccer.game.state import CAPTURED_BY_DEFENSE, GOAL, IN_GAME, OUT_OF_BOUNDS, OUT_OF_TIME, RewardMemory
 from jaxsoccer.physics import PhysicsParams
 from jaxsoccer.sim import field
@@ -38,8 +39,27 @@ REWARD_SETS = ("hfo", "goal", "gym_soccer", "hausknecht", "seed004", "seed002", 
 
 
 def _check(name):
-    if name not in REWARD_SETS:
-        raise ValueError(f"unknown reward set {name!r}; choose one of {', '.join(REWARD_SETS)}")
+    if name not in REWARD_SETS and hooks.get("reward", name) is None:
+        custom = hooks.registered("reward")
+        raise ValueError(
+            f"unknown reward set {name!r}; choose one of {', '.join(REWARD_SETS)}"
+            + (f", or a registered reward hook: {', '.join(custom)}" if custom else "")
+            + " (jaxsoccer.register_reward(name, fn) adds one)"
+        )
+
+
+def register_reward(name: str, fn, *, overwrite: bool = False) -> str:
+    """Register a reward hook ``fn(prev_state, state, status, params) -> (A,)`` (see
+    :mod:`jaxsoccer.game.hooks`) under ``name``; ``EnvConfig.reward = name`` selects it."""
+    return hooks.register_reward(name, fn, overwrite=overwrite, builtin=REWARD_SETS)
+
+
+def hook_terms(name: str, prev_state, state, status, params, num_agents: int):
+    """``{name: (A,) float32}`` of the reward hook ``name`` for one cycle (shape checked)."""
+    out = jnp.asarray(hooks.get("reward", name)(prev_state, state, status, params))
+    if out.shape != (num_agents,):
+        raise ValueError(f"reward hook {name!r} returned shape {out.shape}; it must return one reward per controlled agent: ({num_agents},)")
+    return {name: out.astype(jnp.float32)}
 
 
 def _status_terms(status, is_offense, table, A):
@@ -155,6 +175,8 @@ def compute(name: str, mem: RewardMemory, new_world, status, agent_slots, sides,
 def term_names(name: str):
     """The fixed keys of ``info['reward_terms']`` for a reward set."""
     _check(name)
+    if name not in REWARD_SETS:
+        return (name,)
     return {
         "hfo": ("outcome",),
         "goal": ("goal",),

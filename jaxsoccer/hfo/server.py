@@ -46,6 +46,7 @@ from jaxsoccer.hfo.protocol import DEFAULT_PORT, NUM_HFO_ACTIONS, SERVER_DOWN, C
 from jaxsoccer.hfo.protocol import HIGH_LEVEL_FEATURE_SET as HIGH_LEVEL
 from jaxsoccer.hfo.protocol import LOW_LEVEL_FEATURE_SET as LOW_LEVEL
 from jaxsoccer.hfo.replay import save_replay
+from jaxsoccer.util import compile_cache
 
 TEAMS = {"base": "agent2d"}  # HFO's team binaries that have a jaxsoccer style (agent2d is HFO's 'base')
 
@@ -364,6 +365,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     p = build_parser()
     args = p.parse_args(argv)
     cfg, over, seed = game_config(args, p)
+    compile_cache.enable()  # JAX's persistent compilation cache (JAXSOCCER_COMPILATION_CACHE=0: off)
     if not args.fullstate:
         print("note: jaxsoccer perceives in full state only (HFO's --fullstate); HFO's noisy perception is not modelled", flush=True)
     if args.no_sync:
