@@ -46,7 +46,7 @@ from jax.experimental import checkify
 from jaxsoccer import physics as ph
 from jaxsoccer.behaviours import SkillContext
 from jaxsoccer.game import actions as act
-from jaxsoccer.game import features, hooks, referee, rewards, spaces
+from jaxsoccer.game import features, hooks, referee, rewards, skill_tasks, spaces
 from jaxsoccer.game import scripted as npc
 from jaxsoccer.game.params import EnvConfig, EnvParams
 from jaxsoccer.game.state import GOAL, IN_GAME, OUT_OF_TIME, EnvState
@@ -64,7 +64,7 @@ class SoccerEnv:
         self.num_agents = self.layout.num_agents
         self.action_spec = act.make_spec(cfg, self.layout)
         rewards.term_names(cfg.reward)  # validates the reward name
-        if cfg.spawn != "hfo" and hooks.get("spawn", cfg.spawn) is None:
+        if cfg.spawn != "hfo" and cfg.spawn not in skill_tasks.SPAWNS and hooks.get("spawn", cfg.spawn) is None:
             custom = hooks.registered("spawn")
             raise ValueError(
                 f"unknown spawn {cfg.spawn!r}; 'hfo' or a registered spawn hook ({', '.join(custom) if custom else 'none registered'}; jaxsoccer.register_spawn(name, fn) adds one)"
@@ -95,6 +95,9 @@ class SoccerEnv:
     def observation_space(self, params=None):
         if self.cfg.obs == "pixels":
             return pixels.observation_space(self.cfg, self.layout)
+        if self.cfg.obs in skill_tasks.OBS:
+            lo, hi = skill_tasks.bounds(self.cfg.obs, self.num_agents)
+            return spaces.Box(lo, hi, lo.shape)
         lo, hi = features.feature_bounds(self.cfg, self.layout)  # (A, dim) each
         return spaces.Box(lo, hi, lo.shape)
 
@@ -111,6 +114,8 @@ class SoccerEnv:
         tests of the features follow its physics; default HFO's)."""
         if self.cfg.obs == "pixels":
             return pixels.observe(state, self.cfg, self.layout)
+        if self.cfg.obs in skill_tasks.OBS:
+            return skill_tasks.observe(self.cfg.obs, state, self.layout, ph.PhysicsParams() if params is None else params.physics)
         return features.observe(state, self.cfg, self.layout, None if params is None else params.physics)
 
     def action_mask(self, state: EnvState, params: EnvParams = None):
@@ -196,6 +201,7 @@ class SoccerEnv:
         else:
             world = ph.step(state.world, cmd, params.physics, k_phys, collision_iters=self.cfg.collision_iters, differentiable=self.cfg.differentiable)
         status, new = referee.analyse(state, world, params, lay)
+        status = skill_tasks.task_status(self.cfg.task, status, world, lay, params)  # 'hfo': unchanged
         sides = [lay.side[s] for s in lay.agent_slots]
         scorer = jnp.where(status == GOAL, state.holder, -1)  # the referee credits the goal to the holder
         custom = self.cfg.reward not in rewards.REWARD_SETS  # a reward hook (game.hooks), called below

@@ -50,7 +50,7 @@ def greedy_rollout(trainer, policy, keys, env_params, num_envs: int, max_steps: 
             action = jax.vmap(lambda p, st, m, k: trainer.learner.epsilon_greedy(p, st, m, k, epsilon))(policy, c["stack"], c["mask"], k_eps)
         else:
             action = jax.vmap(trainer.learner.greedy)(policy, c["stack"], c["mask"])
-        obs, st, r, term, trunc, info = trainer._vstep(env_keys(sub), c["env_state"], flat(action), env_params)
+        obs, st, r, term, trunc, info = trainer._vstep(env_keys(sub), c["env_state"], jax.tree_util.tree_map(flat, action), env_params)
         obs = obs.astype(trainer.obs_dtype)  # flat (G * N, A, ...) for the frame stacks
         r, term, trunc, info = jax.tree_util.tree_map(unflat, (r, term, trunc, info))
         done = term | trunc

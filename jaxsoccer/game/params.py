@@ -25,7 +25,7 @@ OFFENSE_UNUMS = (11, 7, 8, 9, 10, 6, 3, 2, 4, 5)
 DEFENSE_UNUMS = (1, 2, 3, 4, 5, 6, 7, 8, 11, 9, 10)
 MAX_OFFENSE, MAX_DEFENSE = 10, 11
 
-OBS_MODES = ("high_level", "low_level", "pixels")
+OBS_MODES = ("high_level", "low_level", "pixels", "skill_go_to_ball")
 ACTION_MODES = ("high_level", "mid_level", "low_level", "dash", "move_kick", "any")
 NPC_STYLES = ("agent2d", "handcoded", "random", "passive")
 
@@ -85,6 +85,9 @@ class EnvConfig:
     # where trials start: 'hfo' (HFO's spawn, spec 1.2) or a spawn hook registered by name
     # (jaxsoccer.register_spawn / make(..., spawn=fn); see jaxsoccer.game.hooks)
     spawn: str = "hfo"
+    # what a trial is for: 'hfo' (HFO's statuses) or a skill task of jaxsoccer.game.skill_tasks
+    # ('go_to_ball': success, reported as GOAL, when the agent has the ball kickable)
+    task: str = "hfo"
 
     def __post_init__(self):
         for fld in dataclasses.fields(self):
@@ -108,6 +111,7 @@ class EnvConfig:
         if self.agent_play_goalie and self.defense_agents < 1:
             raise ValueError("agent_play_goalie = True needs defense_agents >= 1")
         _choice("obs", self.obs, OBS_MODES)
+        _choice("task", self.task, ("hfo", "go_to_ball"))
         _choice("obs_subset", self.obs_subset, ("none", "seed001_defense", "seed004_14"))
         _choice("actions", self.actions, ACTION_MODES)
         for team, value in (("offense_team", self.offense_team), ("defense_team", self.defense_team)):
@@ -208,6 +212,8 @@ class EnvParams:
     ``frames_per_trial`` / ``untouched_time``: HFO's F and U (negative = unlimited).
     ``offense_on_ball``: k > 0 gives the ball to offense player k at reset (k > N_off: random).
     ``ball_x_min`` ... ``ball_y_max``: ball spawn range as fractions of the half length / width.
+    ``ball_speed_max``: the skill spawns' rolling ball (``jaxsoccer.game.skill_tasks``; HFO's spawn
+    leaves the ball at rest).
     """
 
     physics: PhysicsParams = struct.field(default_factory=PhysicsParams)
@@ -218,6 +224,7 @@ class EnvParams:
     ball_x_max: float = 0.2
     ball_y_min: float = -0.8
     ball_y_max: float = 0.8
+    ball_speed_max: float = 0.0  # skill spawns: the ball's initial speed is uniform in [0, this] m/cycle
 
     def __post_init__(self):
         vals = [self.frames_per_trial, self.untouched_time, self.offense_on_ball, self.ball_x_min, self.ball_x_max, self.ball_y_min, self.ball_y_max]
@@ -240,6 +247,10 @@ class EnvParams:
                 continue  # vmap axes, batched values or placeholders: the entry points check those
             if not np.isfinite(x) or x != round(x) or (lo is None and x == 0) or (lo is not None and x < lo):
                 raise ValueError(f"EnvParams.{name} = {v!r} is not allowed; allowed: {what}")
+        bs = self.ball_speed_max
+        if not isinstance(bs, jax.core.Tracer) and np.ndim(bs) == 0 and isinstance(bs, (int, float, np.number, np.ndarray)):
+            if not (np.isfinite(float(bs)) and float(bs) >= 0):
+                raise ValueError(f"EnvParams.ball_speed_max = {bs!r} is not allowed; allowed: a speed >= 0 in m/cycle (0: the ball at rest)")
         try:
             xs = [float(np.asarray(v)) for v in vals[3:]]
         except (TypeError, ValueError):

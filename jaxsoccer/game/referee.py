@@ -14,7 +14,7 @@ import jax.numpy as jnp
 
 from jaxsoccer import physics as ph
 from jaxsoccer.behaviours.context import MEMORY_WIDTH
-from jaxsoccer.game import hooks
+from jaxsoccer.game import hooks, skill_tasks
 from jaxsoccer.game.params import EnvParams, Layout
 from jaxsoccer.game.state import CAPTURED_BY_DEFENSE, GOAL, IN_GAME, OUT_OF_BOUNDS, OUT_OF_TIME, EnvState, EpisodeStats, RewardMemory
 from jaxsoccer.sim import field
@@ -118,7 +118,12 @@ def hooked_spawn(name: str, key, world: ph.World, params: EnvParams, layout: Lay
 def start_trial(key, state: EnvState, params: EnvParams, layout: Layout, spawn_name: str = "hfo") -> EnvState:
     """Spawn a new trial from ``state`` (keeping body angles and countdowns) and reset counters;
     ``spawn_name``: HFO's spawn (``"hfo"``) or a registered spawn hook."""
-    w = spawn(key, state.world, params, layout) if spawn_name == "hfo" else hooked_spawn(spawn_name, key, state.world, params, layout)
+    if spawn_name == "hfo":
+        w = spawn(key, state.world, params, layout)
+    elif spawn_name in skill_tasks.SPAWNS:
+        w = skill_tasks.spawn(spawn_name, key, state.world, params, layout)
+    else:
+        w = hooked_spawn(spawn_name, key, state.world, params, layout)
     w = w.replace(
         coll_ball=jnp.zeros_like(w.coll_ball),
         coll_player=jnp.zeros_like(w.coll_player),

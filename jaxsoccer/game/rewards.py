@@ -20,6 +20,11 @@ Sets (``EnvConfig.reward``):
   a scripted teammate's goal pays 0), -4 CAPTURED, -1 OUT_OF_BOUNDS, -1 OUT_OF_TIME, -0.001 per other step.
 * ``seed001_defense``: the thesis' defender reward: -10 GOAL, +10 CAPTURED, +10 OUT_OF_BOUNDS,
   0 OUT_OF_TIME (the thesis drops Cyrus' 150-cycle term).
+* ``seed003_go_to_ball``: seed 003's go-to-ball reward (eqs. 3.7-3.10, distances in metres; the
+  skill task reports success as GOAL): 100 on success (``contact``), 5 / sqrt(2 pi) exp(-d^2 / 2) - 2
+  with d the agent-ball distance (``distance``), 1 / sqrt(2 pi) exp(-2 theta / pi^2) with theta the
+  absolute angle between the body and the ball direction (``orientation``), every cycle.
+* ``skill_success``: the sparse skill reward, 1 on success (GOAL), else 0.
 """
 
 from __future__ import annotations
@@ -35,7 +40,7 @@ from jaxsoccer.physics import PhysicsParams
 from jaxsoccer.sim import field
 from jaxsoccer.sim.vecmath import safe_norm, vec_angle, wrap_angle
 
-REWARD_SETS = ("hfo", "goal", "gym_soccer", "hausknecht", "seed004", "seed002", "seed001_defense")
+REWARD_SETS = ("hfo", "goal", "gym_soccer", "hausknecht", "seed004", "seed002", "seed001_defense", "seed003_go_to_ball", "skill_success")
 
 
 def _check(name):
@@ -94,7 +99,7 @@ def _geometry(world, agent_slots, sides, physics=None):
     d_bg_prox = jnp.sqrt(jnp.maximum(db * db + dg * dg - 2.0 * db * dg * jnp.cos(alpha), 0.0))
     pp = PhysicsParams() if physics is None else physics
     kickable = d_ab <= hfo_kickable_distance(pp, world.num_players, world.pos.dtype)[idx]
-    return dict(d_ab=d_ab, d_bg=d_bg, p_b=p_b, p_g=p_g, d_bg_prox=d_bg_prox, kickable=kickable)
+    return dict(d_ab=d_ab, d_bg=d_bg, p_b=p_b, p_g=p_g, d_bg_prox=d_bg_prox, kickable=kickable, th_b=th_b)
 
 
 def memory_from(world, agent_slots, sides, kickable_given=None, first_step=True, physics=None) -> RewardMemory:
@@ -165,6 +170,13 @@ def compute(name: str, mem: RewardMemory, new_world, status, agent_slots, sides,
             z + jnp.where(own, 1000.0 * goal, 0.0) + _status_terms(status, None, {CAPTURED_BY_DEFENSE: -4.0, OUT_OF_BOUNDS: -1.0, OUT_OF_TIME: -1.0}, A)
         )
         terms["step"] = z + jnp.where(status == IN_GAME, -0.001, 0.0)
+    elif name == "seed003_go_to_ball":
+        inv_sqrt_2pi = 1.0 / jnp.sqrt(2.0 * jnp.pi)
+        terms["contact"] = z + 100.0 * goal
+        terms["distance"] = 5.0 * inv_sqrt_2pi * jnp.exp(-0.5 * g["d_ab"] ** 2) - 2.0
+        terms["orientation"] = inv_sqrt_2pi * jnp.exp(-2.0 * jnp.abs(g["th_b"]) / jnp.pi**2)
+    elif name == "skill_success":
+        terms["success"] = z + goal
     elif name == "seed001_defense":
         terms["outcome"] = _status_terms(status, None, {GOAL: -10.0, CAPTURED_BY_DEFENSE: 10.0, OUT_OF_BOUNDS: 10.0, OUT_OF_TIME: 0.0}, A)
     if weights is not None:
@@ -185,4 +197,6 @@ def term_names(name: str):
         "seed004": ("goal", "other_terminal", "step"),
         "seed002": ("outcome", "step"),
         "seed001_defense": ("outcome",),
+        "seed003_go_to_ball": ("contact", "distance", "orientation"),
+        "skill_success": ("success",),
     }[name]

@@ -14,6 +14,7 @@ obs / action modes, NPC styles, reward ...) and of any ``EnvParams`` / ``Physics
 | defense_2v2 | 2 NPCs | 1 agent + goalie NPC | HFO's defense example |
 | empty_goal | 1 agent | - | gym-soccer SoccerEmptyGoal (500 frames, shaped reward, low level) |
 | against_keeper | 1 agent | goalie NPC | gym-soccer SoccerAgainstKeeper (on ball, ball x = 0.6) |
+| skill_go_to_ball | 1 agent | - | seed 003's go-to-ball skill (``game.skill_tasks``): low-level actions, eq. 3.5 observation, 330 cycles |
 """
 
 from __future__ import annotations
@@ -45,5 +46,18 @@ SCENARIOS = {
     "against_keeper": (
         EnvConfig(name="against_keeper", defense_npcs=1, obs="low_level", actions="low_level", reward="gym_soccer"),
         {"frames_per_trial": 500, "offense_on_ball": 1, "ball_x_min": 0.6, "ball_x_max": 0.6},
+    ),
+    "skill_go_to_ball": (
+        EnvConfig(
+            name="skill_go_to_ball",
+            obs="skill_go_to_ball",
+            actions="low_level",
+            reward="seed003_go_to_ball",
+            task="go_to_ball",
+            spawn="skill_go_to_ball",
+            action_mask=False,
+        ),
+        # the whole offensive half (HFO's area), 330 cycles, no untouched-ball rule
+        {"frames_per_trial": 330, "untouched_time": -1, "ball_x_min": 0.0, "ball_x_max": 1.0, "ball_y_min": -1.0, "ball_y_max": 1.0},
     ),
 }
