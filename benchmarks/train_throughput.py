@@ -1,6 +1,6 @@
 """End-to-end training throughput: env steps/s and gradient updates/s of the compiled training
 loop (environment steps, replay, updates, target updates in one program), for DQN, Dueling Double
-DQN, DDPG (``configs/dqn_1v0.yaml``'s loop: 32 envs, 4 updates per step) and PQN
+DQN, DDPG (``configs/dqn_1v0.yaml``'s loop: its envs and updates per step) and PQN
 (``configs/pqn_1v0.yaml``: rollouts of 2048 envs) on 1v0 at 1 and 8 seeds (and the seeds-scaling
 curve of DQN), compile time apart.
 
