@@ -63,40 +63,42 @@ def test_random_high_level_agent_plays_the_trials_then_gets_server_down(tmp_path
     assert all(m == "" for m in log["heard"])  # no teammate agent: nothing heard
 
 
-def test_two_offense_agents_and_a_goalie_agent_share_one_game(tmp_path):
-    """Three agent processes (two talking attackers, a hand-coded defender in goal) in one game:
+def test_two_offense_and_two_defense_agents_share_one_game(tmp_path):
+    """Four agent processes (two talking attackers; a hand-coded goalie and defender) in one game:
     one ball for all, messages heard by the teammate one cycle later, trials recorded."""
     port = _free_port()
-    flags = ["--offense-agents", "2", "--defense-agents", "1", "--agent-play-goalie", "--trials", "2", "--seed", "11"]
+    flags = ["--offense-agents", "2", "--defense-agents", "2", "--agent-play-goalie", "--trials", "2", "--seed", "11"]
     server = _server(port, *flags, "--frames-per-trial", "150", "--record", "--log-dir", str(tmp_path / "rec"), "--verbose")
     agents = [
         _agent(port, "talker", tmp_path / "t1.json", "--seed", "1"),
         _agent(port, "talker", tmp_path / "t2.json", "--seed", "2"),
         _agent(port, "defense", tmp_path / "d.json", "--goalie", "--seed", "3"),
+        _agent(port, "defense", tmp_path / "d2.json", "--seed", "4"),
     ]
     outs = _finish(agents + [server])
-    t1, t2, d = (json.loads((tmp_path / n).read_text()) for n in ("t1.json", "t2.json", "d.json"))
-    for log in (t1, t2, d):
+    t1, t2, d, d2 = (json.loads((tmp_path / n).read_text()) for n in ("t1.json", "t2.json", "d.json", "d2.json"))
+    for log in (t1, t2, d, d2):
         assert len(log["statuses"]) == 3 and log["statuses"][-1] == "ServerDown" and set(log["statuses"][:2]) <= STATUSES
-    assert t1["statuses"] == t2["statuses"] == d["statuses"]  # the same trials ended for everyone
-    assert sorted([t1["unum"], t2["unum"]]) == [7, 11] and d["unum"] == 1  # HFO's unums; the goalie is 1
-    assert (t1["teammates"], t1["opponents"], d["teammates"], d["opponents"]) == (1, 1, 0, 2)
+    assert t1["statuses"] == t2["statuses"] == d["statuses"] == d2["statuses"]  # the same trials ended for everyone
+    assert sorted([t1["unum"], t2["unum"]]) == [7, 11] and d["unum"] == 1 and d2["unum"] > 1  # HFO's unums; the goalie is 1
+    assert (t1["teammates"], t1["opponents"], d["teammates"], d["opponents"]) == (1, 2, 1, 2)
     # one ball: the attackers see the same position, the defender the same one in its rotated frame
-    b1, b2, bd = (np.asarray(x["ball"]) for x in (t1, t2, d))
-    assert b1.shape == b2.shape == bd.shape and len(b1) > 10
+    b1, b2, bd, bd2 = (np.asarray(x["ball"]) for x in (t1, t2, d, d2))
+    assert b1.shape == b2.shape == bd.shape == bd2.shape and len(b1) > 10
     np.testing.assert_allclose(b1, b2, atol=1e-6)
     np.testing.assert_allclose(b1, -bd, atol=1e-6)
-    assert t1["on_ball"] == t2["on_ball"] == d["on_ball"]
+    np.testing.assert_allclose(bd, bd2, atol=1e-6)
+    assert t1["on_ball"] == t2["on_ball"] == d["on_ball"] == d2["on_ball"]
     # say() reaches the teammate with the next state; the defender (another team) hears nothing
     for me, mate in ((t1, t2), (t2, t1)):
         assert me["heard"][0] == ""
         assert me["heard"][1:] == [f"unum {mate['unum']} frame {k}" for k in range(len(me["heard"]) - 1)]
-    assert all(m == "" for m in d["heard"])
+    assert all(m == "" for m in d["heard"] + d2["heard"])  # the defenders said nothing
     # --record: one replay per trial, its frames the game's (viewable with python -m jaxsoccer.viz --replay)
     files = sorted((tmp_path / "rec").glob("trial_*.npz"))
     assert [f.name for f in files] == ["trial_00001.npz", "trial_00002.npz"], outs[-1]
     env, frames = replay.load_replay(str(files[0]))
-    assert env.cfg.offense_agents == 2 and frames[0][1] == hfo.IN_GAME and frames[-1][1] != hfo.IN_GAME
+    assert env.cfg.offense_agents == 2 and env.cfg.defense_agents == 2 and frames[0][1] == hfo.IN_GAME and frames[-1][1] != hfo.IN_GAME
     assert len(frames) == t1["lengths"][0] + 1  # the trial's first state and one per cycle
     assert "EndOfTrial: 2 / 2" in outs[-1]
     gif = tmp_path / "trials.gif"

@@ -13,6 +13,8 @@ import argparse
 import json
 import random
 
+import numpy as np
+
 from jaxsoccer.hfo import *  # noqa: F403 -- HFO's own import style: the API's names at module level
 
 ROLES = ("random", "talker", "defense")
@@ -20,18 +22,18 @@ ROLES = ("random", "talker", "defense")
 
 def choose(role: str, env, f, rng: random.Random):
     """The next (action, params...) of a role, from the high-level features ``f``."""
-    if role == "defense":
+    if role == "defense":  # hand-coded, from the features (own frame, normalised to [-1, 1])
         T, O = env.getNumTeammates(), env.getNumOpponents()
-        opp_unums = [int(f[10 + 6 * T + 3 * k + 2]) for k in range(O)]  # after the teammate triples
-        opp_unums = [u for u in opp_unums if u > 0]
-        pick = rng.random()
-        if pick < 0.25 and opp_unums:
-            return (MARK_PLAYER, rng.choice(opp_unums))  # noqa: F405
-        if pick < 0.5:
-            return (REDUCE_ANGLE_TO_GOAL,)  # noqa: F405
-        if pick < 0.75:
-            return (INTERCEPT,)  # noqa: F405
-        return (DEFEND_GOAL,) if env.getUnum() == 1 else (GO_TO_BALL,)  # noqa: F405
+        me, ball = np.asarray(f[0:2]), np.asarray(f[3:5])
+        near_ball = float(np.hypot(*(ball - me))) < 0.2
+        if env.getUnum() == 1:  # the goalie
+            return (GO_TO_BALL,) if near_ball else (DEFEND_GOAL,)  # noqa: F405
+        opps = [(np.asarray(f[b : b + 2]), int(f[b + 2])) for b in (10 + 6 * T + 3 * k for k in range(O))]
+        opps = [(p, u) for p, u in opps if u > 0]
+        if near_ball or not opps:
+            return (GO_TO_BALL,) if near_ball else (REDUCE_ANGLE_TO_GOAL,)  # noqa: F405
+        _, unum = min(opps, key=lambda pu: float(np.hypot(*(pu[0] - ball))))  # the opponent nearest the ball
+        return (MARK_PLAYER, unum) if rng.random() < 0.5 else (REDUCE_ANGLE_TO_GOAL,)  # noqa: F405
     if int(f[5]) == 1:  # able to kick
         return (SHOOT,) if rng.random() < 0.5 else (DRIBBLE,)  # noqa: F405
     return (MOVE,)  # noqa: F405
