@@ -201,7 +201,7 @@ def _report(cfg: C.Config, o: Dict[str, np.ndarray], point: Dict, trainer: Train
         rep["defense_success_rate"] = ok / n_all if n_all else float("nan")
         rep["defense_success_rate_ci95"] = list(wilson_interval(ok, n_all))
         rep["defense_success_rate_across_seeds"] = across_seeds([float(success[s].mean()) for s in range(fin.shape[0])])
-    task = getattr(getattr(trainer.env, "cfg", None), "task", "hfo")
+    task = getattr(getattr(getattr(trainer, "env", None), "cfg", None), "task", "hfo")
     if task != "hfo":  # a skill task reports its success as GOAL (jaxsoccer.game.skill_tasks)
         rep["task"] = task
         rep["success_rate"], rep["success_rate_ci95"] = rep["goal_rate"], rep["goal_rate_ci95"]

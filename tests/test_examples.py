@@ -75,6 +75,7 @@ def test_sb3_train_dqn_runs():
     assert 0.0 <= out["goal_rate"] <= 1.0 and out["episodes"] == 2
 
 
+@pytest.mark.slow  # its hooks and rollouts are tested in test_research_api.py (default run)
 def test_research_hooks_penalty_spawn_and_progress_reward(capsys):
     out = _load("research_hooks").main(["--games", "8", "--steps", "120", "--spread", "1.0"])
     assert out["hand-written_episodes"] >= 8 and out["random legal_episodes"] >= 8
