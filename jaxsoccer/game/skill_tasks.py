@@ -26,6 +26,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxsoccer import physics as ph
+from jaxsoccer.game.state import GOAL, IN_GAME, OUT_OF_BOUNDS
 from jaxsoccer.sim import field
 from jaxsoccer.sim.vecmath import rotate, safe_norm, vec_angle, wrap_angle
 
@@ -83,8 +84,8 @@ def task_status(task: str, status, world: ph.World, layout, params):
     if task == "hfo":
         return status
     if task == "go_to_ball":  # a rolling ball that crosses the goal line has left play: a failure
-        status = jnp.where(status == 1, 3, status)  # GOAL -> OUT_OF_BOUNDS
-        return jnp.where((status == 0) & reached_ball(world, layout, params), 1, status).astype(status.dtype)
+        status = jnp.where(status == GOAL, OUT_OF_BOUNDS, status)
+        return jnp.where((status == IN_GAME) & reached_ball(world, layout, params), GOAL, status).astype(status.dtype)
     raise ValueError(f"unknown task {task!r}; allowed: {', '.join(TASKS)}")
 
 
