@@ -182,7 +182,8 @@ DASH_DIRECTION_WARNING = (
     "jaxsoccer: a gradient flows through the dash direction, which is quantised to "
     "PhysicsParams.dash_angle_step degrees (HFO v15's default: 45): where that step is > 0 the "
     "derivative w.r.t. the direction is exactly 0. Set dash_angle_step=0 for a piecewise-smooth "
-    "direction (kinks at 0 and +-90 degrees, from the dash rate's |direction|)."
+    "direction (kinks at 0 and +-90 degrees, from the dash rate's |direction|), or "
+    "dash_direction_straight_through=1 for a straight-through surrogate of the quantised one."
 )
 _warned = {"dash_direction": False}
 
@@ -194,27 +195,29 @@ def _warn_dash_direction(quantised_dash) -> None:
 
 
 @jax.custom_jvp
-def quantise_dash_direction(ddir, step, dashing):
+def quantise_dash_direction(ddir, step, dashing, through=0.0):
     """The dash direction rounded to multiples of ``step`` degrees (unchanged when ``step`` is 0);
-    ``dashing`` (bool, ``ddir``'s shape): who dashes this cycle (only they get the warning)."""
+    ``dashing`` (bool, ``ddir``'s shape): who dashes this cycle (only they get the warning);
+    ``through`` (PhysicsParams.dash_direction_straight_through): the derivative w.r.t. ``ddir``
+    where quantised (0: the true one; 1: straight through). The value never depends on it."""
     step_ok = step >= 1e-10
     sstep = jnp.where(step_ok, step, 1.0)
     return jnp.where(step_ok, sstep * jnp.round(ddir / sstep), ddir)
 
 
 def _quantise_jvp(primals, tangents):
-    ddir, step, dashing = primals
-    t_dir, t_step, _ = tangents
-    out = quantise_dash_direction(ddir, step, dashing)
+    ddir, step, dashing, through = primals
+    t_dir, t_step, _, _ = tangents
+    out = quantise_dash_direction(ddir, step, dashing, through)
     step_ok = step >= 1e-10
     # d/dstep of step * round(dir / step) is round(dir / step) (the round itself is flat)
     via_step = jnp.zeros_like(out) if isinstance(t_step, SymbolicZero) else jnp.where(step_ok, jnp.round(ddir / jnp.where(step_ok, step, 1.0)) * t_step, 0.0)
     if isinstance(t_dir, SymbolicZero):
         return out, via_step
     # differentiated w.r.t. a dash direction: warn (at run time, once) when a player really dashes
-    # with a quantised direction, where that derivative is 0
-    jax.debug.callback(_warn_dash_direction, jnp.any(step_ok & dashing))
-    return out, via_step + jnp.where(step_ok, jnp.zeros_like(t_dir), t_dir)
+    # with a quantised direction, where that derivative is 0 (no straight-through surrogate)
+    jax.debug.callback(_warn_dash_direction, jnp.any(step_ok & dashing & (jnp.asarray(through) <= 0.0)))
+    return out, via_step + jnp.where(step_ok, jnp.asarray(through, t_dir.dtype) * t_dir, t_dir)
 
 
 quantise_dash_direction.defjvp(_quantise_jvp, symbolic_zeros=True)
@@ -226,7 +229,9 @@ def dash(world: World, commands: Commands, params: PhysicsParams, on, pp):
     dt = world.pos.dtype
     power = jnp.clip(commands.power, params.min_dash_power, params.max_dash_power)
     ddir = jnp.clip(commands.angle, params.min_dash_angle, params.max_dash_angle)
-    ddir = quantise_dash_direction(ddir, jnp.asarray(params.dash_angle_step, ddir.dtype), jnp.broadcast_to(on, ddir.shape))
+    ddir = quantise_dash_direction(
+        ddir, jnp.asarray(params.dash_angle_step, ddir.dtype), jnp.broadcast_to(on, ddir.shape), jnp.asarray(params.dash_direction_straight_through, ddir.dtype)
+    )
     back = power < 0
     cost = jnp.where(back, -2.0 * power, power)
     cost = jnp.minimum(cost, world.stamina + pp(params.extra_stamina))

@@ -48,7 +48,8 @@ import numpy as np
 from tqdm import tqdm
 
 from jaxsoccer.algos import config as C
-from jaxsoccer.algos.loop import Trainer, make_train, static_key  # noqa: F401  (re-exported: jaxsoccer.train.make_train)
+from jaxsoccer.algos.hparams import static_key
+from jaxsoccer.algos.loop import Trainer, make_train  # noqa: F401  (re-exported: jaxsoccer.train.make_train)
 from jaxsoccer.evaluate import evaluate_policy, seed_keys, summary_line, unfinished_warning, write_report, zeros_like_shapes
 from jaxsoccer.util import checkpoint, compile_cache
 from jaxsoccer.util.memory import MEMORY_SHARE, machine_memory_bytes, tree_bytes

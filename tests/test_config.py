@@ -46,7 +46,7 @@ def test_set_overrides_parse_yaml_scalars():
         ("train: {num_envs: 2.5}", [], r"train\.num_envs: expected an integer, got 2\.5"),
         ("train: {num_envs: 0}", [], r"train\.num_envs: got 0, allowed: an integer >= 1"),
         ("algo: {double: 1}", [], r"algo\.double: expected true or false, got 1"),
-        ("algo: {name: ppo}", [], r"algo\.name: got 'ppo', allowed: one of \('dqn', 'ddpg', 'pqn'\)"),
+        ("algo: {name: ppo}", [], r"algo\.name: got 'ppo', allowed: one of \('dqn', 'ddpg', 'pqn', 'apg'\)"),
         ("algo: {epsilon: {schedule: cosine}}", [], r"algo\.epsilon\.schedule: got 'cosine'"),
         ("algo: {network: {hidden: [64, 0]}}", [], r"algo\.network\.hidden: got \(64, 0\)"),
         ("algo: {network: 3}", [], r"algo\.network: expected a mapping"),

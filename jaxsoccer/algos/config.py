@@ -164,10 +164,24 @@ class PQNConfig:
 
 
 @dataclass(frozen=True)
+class APGConfig:
+    """Analytic policy gradient (:mod:`jaxsoccer.algos.apg`): the gradient of each segment's return
+    through the differentiable env; the policy learns at ``algo.actor_lr`` with ``algo.actor``'s network."""
+
+    horizon: int = _f(32, _at_least(1), "env steps per differentiated segment (truncated backpropagation through the simulator)")
+    head: str = _f(
+        "direct",
+        lambda v: None if v in ("direct", "polar") else "one of ('direct', 'polar')",
+        "output head: 'polar' executes the first two outputs as a vector's length and angle (dash power, direction)",
+    )
+    straight_through: bool = _f(True, None, "straight-through derivative of HFO's quantised dash direction (PhysicsParams.dash_direction_straight_through)")
+
+
+@dataclass(frozen=True)
 class AlgoConfig:
     """Learner settings. ``name`` picks DQN (with double/dueling flags) or DDPG (three forms)."""
 
-    name: str = _f("dqn", lambda v: None if v in ("dqn", "ddpg", "pqn") else "one of ('dqn', 'ddpg', 'pqn')")
+    name: str = _f("dqn", lambda v: None if v in ("dqn", "ddpg", "pqn", "apg") else "one of ('dqn', 'ddpg', 'pqn', 'apg')")
     gamma: float = _f(0.99, _unit)
     lr: float = _f(1e-4, _positive, "DQN learning rate (Adam)")
     lr_end: Optional[float] = _f(
@@ -225,10 +239,14 @@ class AlgoConfig:
         _positive,
         "rewards are multiplied by this before the learner sees them (logged returns stay in env units); < 1 tames the +-1000 rewards of seeds 002 / 004",
     )
+    normalise_obs: bool = _f(
+        False, None, "DDPG / APG: map each observation feature from its bounds (the env's observation space) to [-1, 1] at the networks' input"
+    )
     network: NetworkConfig = NetworkConfig()
     epsilon: EpsilonConfig = EpsilonConfig()
     success_replay: SuccessReplayConfig = SuccessReplayConfig()
     pqn: PQNConfig = PQNConfig()
+    apg: APGConfig = APGConfig()
     # DDPG
     form: str = _f(
         "auto",
@@ -464,6 +482,8 @@ def _cross_checks(cfg: Config):
         raise ConfigError(f"algo.policy_average: got {a.policy_average!r}, allowed: 0 when algo.name is {a.name!r} (it is a DQN option)")
     if a.act_with_average and not a.policy_average > 0:
         raise ConfigError(f"algo.act_with_average: got {a.act_with_average!r}, allowed: false unless algo.policy_average > 0 (got {a.policy_average!r})")
+    if a.normalise_obs and a.name not in ("ddpg", "apg"):
+        raise ConfigError(f"algo.normalise_obs: got true, allowed: false when algo.name is {a.name!r} (a DDPG / APG option)")
     if a.name in ("dqn", "pqn") and a.form != "auto":
         raise ConfigError(f"algo.form: got {a.form!r}, allowed: 'auto' when algo.name is {a.name!r}")
     if a.name == "pqn":

@@ -86,7 +86,7 @@ class DDPG:
 
     kind = "ddpg"
 
-    def __init__(self, algo, action_space, obs_shape: Tuple[int, ...], clip: bool):
+    def __init__(self, algo, action_space, obs_shape: Tuple[int, ...], clip: bool, obs_norm=None):
         self.algo = algo
         self.obs_shape = tuple(obs_shape)
         self.k = algo.frame_stack
@@ -108,9 +108,16 @@ class DDPG:
         nd = 1 + len(self.obs_shape)
         a, c = algo.actor, algo.critic
         self.actor = networks.Actor(
-            out_dim=self.out_dim, input_ndim=nd, hidden=tuple(a.hidden), squash=not self.inverting, act=a.activation, kinit=a.init, torso=a.torso
+            out_dim=self.out_dim,
+            input_ndim=nd,
+            hidden=tuple(a.hidden),
+            squash=not self.inverting,
+            act=a.activation,
+            kinit=a.init,
+            torso=a.torso,
+            obs_norm=obs_norm,
         )
-        self.critic = networks.Critic(input_ndim=nd, hidden=tuple(c.hidden), act=c.activation, kinit=c.init, torso=c.torso)
+        self.critic = networks.Critic(input_ndim=nd, hidden=tuple(c.hidden), act=c.activation, kinit=c.init, torso=c.torso, obs_norm=obs_norm)
         self.stored_action = jax.ShapeDtypeStruct((self.out_dim,), jnp.float32)
         self.noise_dim = self.out_dim
 

@@ -6,6 +6,7 @@ the numbers here are traced, so seeds x grid points run as one vmapped call.
 
 from __future__ import annotations
 
+import json
 from typing import Dict, List
 
 import jax
@@ -91,3 +92,22 @@ def grid(cfg: C.Config):
 def clipping_enabled(cfg: C.Config) -> bool:
     """Static: gradient clipping is compiled in when configured or swept."""
     return cfg.algo.max_grad_norm is not None or any(k == "algo.max_grad_norm" for k, _ in cfg.train.sweep)
+
+
+def static_key(cfg: C.Config) -> str:
+    """A string that identifies everything the compiled functions depend on statically: the config
+    with the traced (sweepable) values neutralised and the bookkeeping fields dropped."""
+    raw = C.to_dict(cfg)
+    for k in C.SWEEPABLE:
+        node = raw
+        parts = k.split(".")
+        for p in parts[:-1]:
+            node = node[p]
+        node[parts[-1]] = None
+    raw["algo"]["max_grad_norm"] = clipping_enabled(cfg)
+    for k in ("seed", "seeds", "total_env_steps", "eval_episodes", "eval_max_steps", "checkpoint_every"):
+        raw["train"].pop(k)
+    raw["train"]["sweep"] = sorted(k for k, _ in cfg.train.sweep)
+    # defense only changes the graph through the success-replay criterion
+    raw["env"]["defense"] = cfg.env.is_defense if cfg.algo.success_replay.enabled else None
+    return json.dumps(raw, sort_keys=True, default=repr)

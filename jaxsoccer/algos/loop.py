@@ -32,7 +32,6 @@ from __future__ import annotations
 import copy
 import functools
 import inspect
-import json
 import math
 from typing import Any, Callable, Dict, Optional
 
@@ -41,8 +40,8 @@ import jax.numpy as jnp
 from flax import struct
 
 from jaxsoccer import registry
+from jaxsoccer.algos import apg, common, networks
 from jaxsoccer.algos import buffer as B
-from jaxsoccer.algos import common
 from jaxsoccer.algos import config as C
 from jaxsoccer.algos import hparams as H
 from jaxsoccer.algos.compiled import Compiled
@@ -84,17 +83,22 @@ class Trainer:
         self.action_space = self.env.action_space(self.env_params)
         self._probe_env()
         clip = H.clipping_enabled(cfg)
+        norm = self._obs_normaliser() if a.normalise_obs else None
         if a.name in ("dqn", "pqn"):
             if not isinstance(self.action_space, spaces.Discrete):
                 raise ValueError(
                     f"algo.name {a.name!r} needs a discrete action space; scenario {cfg.env.scenario!r} has {self.action_space!r} (use algo.name: ddpg)"
                 )
             self.learner = (DQN if a.name == "dqn" else PQN)(a, self.action_space.n, self.obs_shape, clip)
+        elif a.name == "apg":
+            self.env_params = apg.prepare_env(cfg, self.env, self.env_params)
+            self.learner = apg.APG(a, self.action_space, self.obs_shape, clip, norm)
         else:
-            self.learner = DDPG(a, self.action_space, self.obs_shape, clip)
-        self.on_policy = a.name == "pqn"  # rollouts instead of a replay (see _rollout_iteration)
+            self.learner = DDPG(a, self.action_space, self.obs_shape, clip, norm)
+        self.on_policy = a.name in ("pqn", "apg")  # rollouts instead of a replay (see _rollout_iteration)
+        self.rollout_len = a.apg.horizon if a.name == "apg" else a.pqn.rollout_steps
         # loop sizes
-        self.steps_per_iter = self.E * (a.pqn.rollout_steps if self.on_policy else a.train_every)
+        self.steps_per_iter = self.E * (self.rollout_len if self.on_policy else a.train_every)
         updates_per_iter = self.learner.updates_per_iteration if self.on_policy else a.gradient_steps
         self.iters_per_chunk = max(1, math.ceil(t.chunk_env_steps / self.steps_per_iter))
         self.chunk_env_steps = self.iters_per_chunk * self.steps_per_iter
@@ -107,12 +111,19 @@ class Trainer:
         self.streams = self.E * self.num_agents
         self.buffer_rows = B.num_rows(a.buffer_size, self.streams)
         self.success_rows = B.num_rows(a.success_replay.capacity, self.E) if a.success_replay.enabled else 0
-        self._jit_cache = _JIT_CACHES.setdefault(static_key(cfg), {})
+        self._jit_cache = _JIT_CACHES.setdefault(H.static_key(cfg), {})
         self._env_mesh = None  # set on the copy whose env steps are split over devices (_with_env_mesh)
         # scripted players make env steps costly enough for an env-axis split to pay (parallel.py)
         self.scripted_players = getattr(getattr(self.env, "layout", None), "num_players", 0) > self.num_agents
 
     # -- env introspection ------------------------------------------------------------------------
+    def _obs_normaliser(self):
+        """``algo.normalise_obs``: the networks' input map from the observation space's bounds."""
+        space = self.env.observation_space(self.env_params)
+        if self.obs_dtype == jnp.uint8 or not isinstance(space, spaces.Box):
+            raise ValueError(f"algo.normalise_obs needs a feature-vector observation (a Box); scenario {self.cfg.env.scenario!r} has {space!r}")
+        return networks.feature_normaliser(space.low, space.high)
+
     def _probe_env(self):
         key = jax.random.PRNGKey(0)
         obs, st = jax.eval_shape(self.env.reset, key, self.env_params)
@@ -335,9 +346,12 @@ class Trainer:
         return runner.replace(learner=ls), acc
 
     def _rollout_iteration(self, hp, env_params, carry, _):
-        """On-policy (PQN): ``rollout_steps`` env steps, then the learner's update on the rollout."""
+        """On-policy (PQN): ``rollout_steps`` env steps, then the learner's update on the rollout;
+        APG: the gradient of the segment's return through the env steps, then one step along it."""
         runner, acc = carry
         runner, step_keys, upd_key = self._iteration_keys(runner)
+        if self.learner.kind == "apg":
+            return apg.segment_update(self, hp, env_params, runner, acc, step_keys), None
 
         def one_step(c, k):
             stack = c[0].stack
@@ -371,7 +385,7 @@ class Trainer:
         """One iteration's keys of a run: ``(runner with its next key, env-step keys (steps, E + 1,
         2), update keys)``; the same stream as :meth:`_iteration` / :meth:`_rollout_iteration` draw."""
         E = self.E
-        steps = self.cfg.algo.pqn.rollout_steps if self.on_policy else self.cfg.algo.train_every
+        steps = self.rollout_len if self.on_policy else self.cfg.algo.train_every
         extra = 1 if self.on_policy else self.cfg.algo.gradient_steps * 3
         key, sub = jax.random.split(runner.key)
         keys = jax.random.split(sub, steps * (E + 1) + extra)
@@ -390,6 +404,9 @@ class Trainer:
             r, a, row = self._env_step_batched(c[0], k, hp, env_params, c[1])
             return (r, a), (stack, row)
 
+        if self.learner.kind == "apg":  # each run differentiates its own segment
+            upd = lambda r, a, k, h: apg.segment_update(self, h, env_params, r, a, k)
+            return _two(upd, (0, 0, 0, None), 0)(runner, acc, jnp.moveaxis(step_keys, 0, 2), hp), None
         if self.on_policy:
             (runner, acc), (stacks, rows) = jax.lax.scan(one_step, (runner, acc), step_keys)
             per_run = lambda x: jnp.moveaxis(x, 0, 2)  # the step axis after (P, S)
@@ -565,32 +582,13 @@ def _two(f, inner, outer):
     return jax.vmap(jax.vmap(f, inner), outer)
 
 
-def static_key(cfg: C.Config) -> str:
-    """A string that identifies everything the compiled functions depend on statically: the config
-    with the traced (sweepable) values neutralised and the bookkeeping fields dropped."""
-    raw = C.to_dict(cfg)
-    for k in C.SWEEPABLE:
-        node = raw
-        parts = k.split(".")
-        for p in parts[:-1]:
-            node = node[p]
-        node[parts[-1]] = None
-    raw["algo"]["max_grad_norm"] = H.clipping_enabled(cfg)
-    for k in ("seed", "seeds", "total_env_steps", "eval_episodes", "eval_max_steps", "checkpoint_every"):
-        raw["train"].pop(k)
-    raw["train"]["sweep"] = sorted(k for k, _ in cfg.train.sweep)
-    # defense only changes the graph through the success-replay criterion
-    raw["env"]["defense"] = cfg.env.is_defense if cfg.algo.success_replay.enabled else None
-    return json.dumps(raw, sort_keys=True, default=repr)
-
-
 _JIT_CACHES: Dict[str, Dict[Any, Callable]] = {}
 _TRAINERS: Dict[C.Config, "Trainer"] = {}
 
 
 def make_train(cfg: C.Config) -> Trainer:
     """The :class:`Trainer` of a config (cached). ``make_train(cfg)(key, hparams)`` trains one seed;
-    jitted batched functions are shared by every config with the same :func:`static_key`."""
+    jitted batched functions are shared by every config with the same :func:`jaxsoccer.algos.hparams.static_key`."""
     if not isinstance(cfg, C.Config):
         raise ValueError(f"make_train needs a jaxsoccer.algos.config.Config, got {type(cfg).__name__}")
     if cfg not in _TRAINERS:

@@ -10,11 +10,12 @@ conv widths), both for uint8 frame stacks ``(..., k, 84, 84)`` scaled to [0, 1].
 
 from __future__ import annotations
 
-from typing import Callable, Dict, Sequence
+from typing import Callable, Dict, Optional, Sequence, Tuple
 
 import flax.linen as nn
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 _ACTIVATIONS: Dict[str, Callable] = {
     "relu": nn.relu,
@@ -230,9 +231,30 @@ def _small_uniform(key, shape, dtype=jnp.float32):
     return _SMALL(key, shape, dtype) - 3e-3
 
 
+def feature_normaliser(low, high):
+    """``(shift, scale)`` tuples (one entry per feature of the last axis) that map a feature
+    observation with bounds ``[low, high]`` (arrays ``(..., n)``, the widest over the leading
+    axes) affinely onto [-1, 1]: ``(x - shift) * scale``; features without finite bounds pass
+    unchanged. ``algo.normalise_obs``."""
+    lo = np.min(np.asarray(low, np.float64).reshape(-1, np.shape(low)[-1]), axis=0)
+    hi = np.max(np.asarray(high, np.float64).reshape(-1, np.shape(high)[-1]), axis=0)
+    ok = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)
+    lo, hi = np.where(ok, lo, -1.0), np.where(ok, hi, 1.0)  # unbounded: the identity map
+    shift, scale = (lo + hi) / 2.0, 2.0 / (hi - lo)
+    return tuple(float(v) for v in shift), tuple(float(v) for v in scale)
+
+
+def _normalise(x, norm):
+    if norm is None:
+        return x
+    shift, scale = norm
+    return (x.astype(jnp.float32) - jnp.asarray(shift, jnp.float32)) * jnp.asarray(scale, jnp.float32)
+
+
 class Actor(nn.Module):
     """Deterministic policy: ``out_dim`` outputs, tanh-squashed to [-1, 1] unless ``squash`` is off
-    (parameterised DDPG bounds them with inverting gradients instead)."""
+    (parameterised DDPG bounds them with inverting gradients instead). ``obs_norm``: the
+    ``(shift, scale)`` of :func:`feature_normaliser` applied to the input, or None."""
 
     out_dim: int
     input_ndim: int
@@ -241,9 +263,11 @@ class Actor(nn.Module):
     act: str = "relu"
     kinit: str = "lecun"
     torso: str = "mlp"
+    obs_norm: Optional[Tuple[Tuple[float, ...], Tuple[float, ...]]] = None
 
     @nn.compact
     def __call__(self, x):
+        x = _normalise(x, self.obs_norm)
         h = make_torso(self.torso, self.input_ndim, self.act, self.kinit)(x)
         h = MLP(tuple(self.hidden), self.act, self.kinit, name="mlp")(h)
         out = nn.Dense(self.out_dim, kernel_init=_small_uniform, name="out")(h)
@@ -258,9 +282,11 @@ class Critic(nn.Module):
     act: str = "relu"
     kinit: str = "lecun"
     torso: str = "mlp"
+    obs_norm: Optional[Tuple[Tuple[float, ...], Tuple[float, ...]]] = None
 
     @nn.compact
     def __call__(self, x, a):
+        x = _normalise(x, self.obs_norm)
         h = make_torso(self.torso, self.input_ndim, self.act, self.kinit)(x)
         h = jnp.concatenate([h, a.astype(jnp.float32)], axis=-1)
         h = MLP(tuple(self.hidden), self.act, self.kinit, name="mlp")(h)

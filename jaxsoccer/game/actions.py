@@ -274,9 +274,15 @@ def sanitise(spec: ActionSpec, action):
 # ------------------------------------------------------------------------- low-level (spec 4.0)
 
 
+@jax.custom_jvp
 def _r3(x):
-    """HFO's client rounds powers, moments and directions to 0.001."""
+    """HFO's client rounds powers, moments and directions to 0.001. Its derivative is taken as 1
+    (straight through: a step of 0.001 is the client's text format, not part of the model), so
+    gradients reach the commanded values (``EnvConfig.differentiable``)."""
     return jnp.round(x * 1000.0) / 1000.0
+
+
+_r3.defjvp(lambda primals, tangents: (_r3(primals[0]), tangents[0]))
 
 
 def _norm_deg(d):
@@ -297,8 +303,9 @@ def low_level_command(world, params, i, atype, p):
     avail = stamina + extra
     dpow = jnp.where(dpow >= 0, jnp.minimum(dpow, avail), jnp.maximum(dpow, -avail / 2.0))
     ddir = _norm_deg(p[1])
-    step = jnp.where(pp.dash_angle_step >= 1e-10, pp.dash_angle_step, 1.0)
-    ddir = jnp.where(pp.dash_angle_step >= 1e-10, step * jnp.round(ddir / step), ddir)
+    ddir = ph.quantise_dash_direction(
+        ddir, jnp.asarray(pp.dash_angle_step, ddir.dtype), atype == 0, jnp.asarray(pp.dash_direction_straight_through, ddir.dtype)
+    )
     # TURN: the wanted change of body angle, compensated for the inertia
     moment = jnp.clip(_norm_deg(p[2]) * (1.0 + inertia * speed), pp.minmoment, pp.maxmoment)
     # TACKLE / KICK

@@ -25,6 +25,10 @@ Sets (``EnvConfig.reward``):
   with d the agent-ball distance (``distance``), 1 / sqrt(2 pi) exp(-2 theta / pi^2) with theta the
   absolute angle between the body and the ball direction (``orientation``), every cycle.
 * ``skill_success``: the sparse skill reward, 1 on success (GOAL), else 0.
+* ``approach_ball``: a smooth go-to-ball reward for learners that differentiate the simulator
+  (:mod:`jaxsoccer.algos.apg`): the metres the agent came closer to the ball this cycle
+  (``approach``, every step; summed over a horizon it is the distance gained, with a gradient
+  everywhere) + 1 on success (``success``, no gradient).
 """
 
 from __future__ import annotations
@@ -40,7 +44,7 @@ from jaxsoccer.physics import PhysicsParams
 from jaxsoccer.sim import field
 from jaxsoccer.sim.vecmath import safe_norm, vec_angle, wrap_angle
 
-REWARD_SETS = ("hfo", "goal", "gym_soccer", "hausknecht", "seed004", "seed002", "seed001_defense", "seed003_go_to_ball", "skill_success")
+REWARD_SETS = ("hfo", "goal", "gym_soccer", "hausknecht", "seed004", "seed002", "seed001_defense", "seed003_go_to_ball", "skill_success", "approach_ball")
 
 
 def _check(name):
@@ -177,6 +181,9 @@ def compute(name: str, mem: RewardMemory, new_world, status, agent_slots, sides,
         terms["orientation"] = inv_sqrt_2pi * jnp.exp(-2.0 * jnp.abs(g["th_b"]) / jnp.pi**2)
     elif name == "skill_success":
         terms["success"] = z + goal
+    elif name == "approach_ball":
+        terms["approach"] = mem.ball_dist - g["d_ab"]
+        terms["success"] = z + goal
     elif name == "seed001_defense":
         terms["outcome"] = _status_terms(status, None, {GOAL: -10.0, CAPTURED_BY_DEFENSE: 10.0, OUT_OF_BOUNDS: 10.0, OUT_OF_TIME: 0.0}, A)
     if weights is not None:
@@ -199,4 +206,5 @@ def term_names(name: str):
         "seed001_defense": ("outcome",),
         "seed003_go_to_ball": ("contact", "distance", "orientation"),
         "skill_success": ("success",),
+        "approach_ball": ("approach", "success"),
     }[name]

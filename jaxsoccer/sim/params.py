@@ -53,6 +53,7 @@ _RANGES = {
     "max_dash_angle": (-180.0, 180.0, True, True),
     "min_dash_angle": (-180.0, 180.0, True, True),
     "dash_angle_step": (0.0, 360.0, True, True),
+    "dash_direction_straight_through": (0.0, 1.0, True, True),
     "side_dash_rate": (0.0, 1.0, True, True),
     "back_dash_rate": (0.0, 1.0, True, True),
     "maxmoment": (-180.0, 180.0, True, True),
@@ -160,6 +161,11 @@ class PhysicsParams:
     max_dash_angle: float = 180.0
     min_dash_angle: float = -180.0
     dash_angle_step: float = 45.0
+    # not physics but a gradient surrogate (the simulated values never change): 0 = the true
+    # derivative of the quantised dash direction w.r.t. the commanded one (0 where
+    # dash_angle_step > 0); 1 = straight through (as if unquantised), for learners that
+    # differentiate the simulator (jaxsoccer.algos.apg); in between scales it
+    dash_direction_straight_through: float = 0.0
     side_dash_rate: float = 0.4
     back_dash_rate: float = 0.6
     # turn (moment) and kick (power); the kick direction uses the moment range
