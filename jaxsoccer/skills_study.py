@@ -39,9 +39,9 @@ import numpy as np
 import yaml
 
 from jaxsoccer import registry
+from jaxsoccer import train as T
 from jaxsoccer.algos import config as C
 from jaxsoccer.game.state import GOAL
-from jaxsoccer import train as T
 from jaxsoccer.policies import load_policy
 from jaxsoccer.util import compile_cache
 from jaxsoccer.util.files import atomic_write_text
@@ -83,7 +83,9 @@ def load_study(path: str) -> Dict:
     for s in raw.get("fixed_starts") or []:
         if not isinstance(s, dict) or set(s) != {"name", "player", "body", "ball"}:
             raise ValueError(f"{path}: each fixed start is {{name, player: [x, y], body: degrees, ball: [x, y]}}, got {s!r}")
-    return dict(name=str(raw.get("name", os.path.splitext(os.path.basename(path))[0])), runs=runs, scripted=sc, eval=ev, fixed_starts=raw.get("fixed_starts") or [])
+    return dict(
+        name=str(raw.get("name", os.path.splitext(os.path.basename(path))[0])), runs=runs, scripted=sc, eval=ev, fixed_starts=raw.get("fixed_starts") or []
+    )
 
 
 # ------------------------------------------------------------------------------------- playing
@@ -216,7 +218,9 @@ def run_study(study: Dict, out: str, force: bool = False, log=lambda s: print(s,
         status, length = play_first_episodes(env, params, policy, obs, states, keys, ev["max_steps"])
         results["random_starts"][name] = _cycles(status, length)
         solved[name] = (status, length)
-        log(f"{name}: random starts {results['random_starts'][name]['success_rate']:.3f} success, {results['random_starts'][name]['mean_cycles_to_success']} cycles")
+        log(
+            f"{name}: random starts {results['random_starts'][name]['success_rate']:.3f} success, {results['random_starts'][name]['mean_cycles_to_success']} cycles"
+        )
         rows = {}
         for i, s in enumerate(study["fixed_starts"]):
             o, st, k = fixed_starts(env, params, s, ev["fixed_trials"], ev["seed"] + 1 + i)
@@ -248,7 +252,10 @@ def markdown(rep: Dict) -> str:
     res, tr = rep["results"], rep["trained"]
     n = rep["eval"]["episodes"]
     lines = [f"### {rep['study']}: {n} random starts (the same for every method)", ""]
-    lines += ["| method | success | 95 % CI | mean cycles to success (sd) | on the starts all solved | training wall time (compile) | env steps |", "|---|---|---|---|---|---|---|"]
+    lines += [
+        "| method | success | 95 % CI | mean cycles to success (sd) | on the starts all solved | training wall time (compile) | env steps |",
+        "|---|---|---|---|---|---|---|",
+    ]
     common = res["common_starts"]
     for name, r in res["random_starts"].items():
         t = tr.get(name, {})
