@@ -164,8 +164,12 @@ def scripted_method(spec: Dict):
 
 
 def learned_method(run_dir: str):
+    """``(env, params, policy)`` of a trained run's greedy policy, with the legal-action mask of
+    each state as in its training and evaluation (e.g. HFO's KICK only while kickable)."""
     pol = load_policy(run_dir)
-    return pol.env, pol.params, lambda key, obs, state: pol.act(obs)
+    if pol.frame_stack != 1:
+        raise ValueError(f"{run_dir} stacks {pol.frame_stack} frames; the skill study plays single-observation policies")
+    return pol.env, pol.params, lambda key, obs, state: pol.step(key, obs, state, pol.init_carry(obs))
 
 
 def train_run(name: str, config: str, out: str, force: bool, log) -> Dict:

@@ -17,6 +17,9 @@ Modes (``EnvConfig.actions``):
   kick x, y in [-1, 1] (normalised as the Xn / Yn features of the agent's frame), kick speed
   [0, 3], move x, y, dribble x, y.
 * ``dash``: continuous ``(A, 2)`` in [-1, 1]: dash power x 100 and direction x 180 (degrees).
+* ``kick``: continuous ``(A, 2)`` in [-1, 1]: HFO's low-level KICK, power x 100 (clipped to
+  [0, 100] as HFO's client clips it) and direction x 180 (degrees); as there, nothing is sent
+  unless the ball is kickable.
 * ``move_kick``: continuous ``(A, 3)`` in [-1, 1]: a target (x, y) in the Xn / Yn scale and a
   speed (mapped to [0, 3] m/cycle): KICK_TO(target, speed) when kickable, else MOVE_TO(target).
 * ``any``: HFO's whole vocabulary, ``(ids (A,), params (A, 3))`` with HFO's own parameter
@@ -144,7 +147,7 @@ class ActionSpec:
             return spaces.Tuple([spaces.Discrete(4, shape=(A,)), spaces.Box(np.broadcast_to(LOW_LOW, (A, 6)), np.broadcast_to(LOW_HIGH, (A, 6)), (A, 6))])
         if self.mode == "mid_level":
             return spaces.Tuple([spaces.Discrete(4, shape=(A,)), spaces.Box(np.broadcast_to(MID_LOW, (A, 7)), np.broadcast_to(MID_HIGH, (A, 7)), (A, 7))])
-        if self.mode == "dash":
+        if self.mode in ("dash", "kick"):
             return spaces.Box(-1.0, 1.0, (A, 2))
         if self.mode == "move_kick":
             return spaces.Box(-1.0, 1.0, (A, 3))
@@ -162,7 +165,7 @@ class ActionSpec:
         return (self.mode,)
 
 
-CONTINUOUS_MODES = ("dash", "move_kick")
+CONTINUOUS_MODES = ("dash", "kick", "move_kick")
 ANY_ALLOWED = tuple(i for i in range(len(ACTION_STRINGS)) if i != QUIT)  # QUIT is the facade's business
 
 
@@ -227,7 +230,7 @@ def validate(spec: ActionSpec, action):
             if np.any((tn < 0) | (tn >= 4)):
                 raise ValueError(f"action type {tn.tolist()} out of range; allowed 0..3 ({', '.join(spec.names())})")
         return
-    k = 2 if spec.mode == "dash" else 3
+    k = 2 if spec.mode in ("dash", "kick") else 3
     a = jnp.asarray(action)
     if a.shape != (A, k):
         raise ValueError(f"{spec.mode} actions have shape ({A}, {k}), got {a.shape}")
@@ -384,6 +387,11 @@ def agent_commands(spec: ActionSpec, state, action, params, layout, key, *, dens
         a = jnp.clip(jnp.asarray(action, world.pos.dtype), -1.0, 1.0)
         q = jnp.zeros((A, 6), world.pos.dtype).at[:, 0].set(100.0 * a[:, 0]).at[:, 1].set(180.0 * a[:, 1])
         kind, power, angle, ok = jax.vmap(lambda i, q: low_level_command(world, params, i, jnp.int32(0), q))(slots, q)
+        return _scatter(world, P, slots, kind, power, angle), ok, no_intents, silent
+    if spec.mode == "kick":
+        a = jnp.clip(jnp.asarray(action, world.pos.dtype), -1.0, 1.0)
+        q = jnp.zeros((A, 6), world.pos.dtype).at[:, 4].set(100.0 * a[:, 0]).at[:, 5].set(180.0 * a[:, 1])
+        kind, power, angle, ok = jax.vmap(lambda i, q: low_level_command(world, params, i, jnp.int32(3), q))(slots, q)
         return _scatter(world, P, slots, kind, power, angle), ok, no_intents, silent
     ctx = skills.SkillContext.create(world, params, layout, state.npc_memory) if ctx is None else ctx
     if spec.mode == "any":

@@ -25,8 +25,8 @@ OFFENSE_UNUMS = (11, 7, 8, 9, 10, 6, 3, 2, 4, 5)
 DEFENSE_UNUMS = (1, 2, 3, 4, 5, 6, 7, 8, 11, 9, 10)
 MAX_OFFENSE, MAX_DEFENSE = 10, 11
 
-OBS_MODES = ("high_level", "low_level", "pixels", "skill_go_to_ball")
-ACTION_MODES = ("high_level", "mid_level", "low_level", "dash", "move_kick", "any")
+OBS_MODES = ("high_level", "low_level", "pixels", "skill_go_to_ball", "skill_shoot")
+ACTION_MODES = ("high_level", "mid_level", "low_level", "dash", "kick", "move_kick", "any")
 NPC_STYLES = ("agent2d", "handcoded", "random", "passive")
 
 
@@ -42,7 +42,7 @@ class EnvConfig:
     Team sizes follow the HFO launcher (``--offense-agents`` ...). ``obs``: 'high_level',
     'low_level' (HFO's feature sets, spec sections 2-3) or 'pixels'. ``actions``: 'high_level'
     (a discrete table, see ``action_set``), 'mid_level' or 'low_level' (parameterised; HFO's
-    client-side conversions), 'dash' / 'move_kick' (continuous) or 'any' (HFO's whole vocabulary
+    client-side conversions), 'dash' / 'kick' / 'move_kick' (continuous) or 'any' (HFO's whole vocabulary
     as (action id, up to 3 parameters), as the HFO facade uses it). ``offense_team`` / ``defense_team``: the scripted players' style.
     """
 
@@ -111,7 +111,7 @@ class EnvConfig:
         if self.agent_play_goalie and self.defense_agents < 1:
             raise ValueError("agent_play_goalie = True needs defense_agents >= 1")
         _choice("obs", self.obs, OBS_MODES)
-        _choice("task", self.task, ("hfo", "go_to_ball"))
+        _choice("task", self.task, ("hfo", "go_to_ball", "shoot_to_goal"))
         _choice("obs_subset", self.obs_subset, ("none", "seed001_defense", "seed004_14"))
         _choice("actions", self.actions, ACTION_MODES)
         for team, value in (("offense_team", self.offense_team), ("defense_team", self.defense_team)):

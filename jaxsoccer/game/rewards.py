@@ -29,6 +29,8 @@ Sets (``EnvConfig.reward``):
   (:mod:`jaxsoccer.algos.apg`): the metres the agent came closer to the ball this cycle
   (``approach``, every step; summed over a horizon it is the distance gained, with a gradient
   everywhere) + 1 on success (``success``, no gradient).
+* ``ball_to_goal``: the smooth shooting reward of the same kind: the metres the ball came closer
+  to the centre of the attacked goal this cycle (``ball_to_goal``) + 1 on GOAL (``goal``).
 """
 
 from __future__ import annotations
@@ -44,7 +46,19 @@ from jaxsoccer.physics import PhysicsParams
 from jaxsoccer.sim import field
 from jaxsoccer.sim.vecmath import safe_norm, vec_angle, wrap_angle
 
-REWARD_SETS = ("hfo", "goal", "gym_soccer", "hausknecht", "seed004", "seed002", "seed001_defense", "seed003_go_to_ball", "skill_success", "approach_ball")
+REWARD_SETS = (
+    "hfo",
+    "goal",
+    "gym_soccer",
+    "hausknecht",
+    "seed004",
+    "seed002",
+    "seed001_defense",
+    "seed003_go_to_ball",
+    "skill_success",
+    "approach_ball",
+    "ball_to_goal",
+)
 
 
 def _check(name):
@@ -184,6 +198,9 @@ def compute(name: str, mem: RewardMemory, new_world, status, agent_slots, sides,
     elif name == "approach_ball":
         terms["approach"] = mem.ball_dist - g["d_ab"]
         terms["success"] = z + goal
+    elif name == "ball_to_goal":
+        terms["ball_to_goal"] = mem.ball_goal_dist - g["d_bg"]
+        terms["goal"] = z + goal
     elif name == "seed001_defense":
         terms["outcome"] = _status_terms(status, None, {GOAL: -10.0, CAPTURED_BY_DEFENSE: 10.0, OUT_OF_BOUNDS: 10.0, OUT_OF_TIME: 0.0}, A)
     if weights is not None:
@@ -207,4 +224,5 @@ def term_names(name: str):
         "seed003_go_to_ball": ("contact", "distance", "orientation"),
         "skill_success": ("success",),
         "approach_ball": ("approach", "success"),
+        "ball_to_goal": ("ball_to_goal", "goal"),
     }[name]

@@ -15,6 +15,8 @@ obs / action modes, NPC styles, reward ...) and of any ``EnvParams`` / ``Physics
 | empty_goal | 1 agent | - | gym-soccer SoccerEmptyGoal (500 frames, shaped reward, low level) |
 | against_keeper | 1 agent | goalie NPC | gym-soccer SoccerAgainstKeeper (on ball, ball x = 0.6) |
 | skill_go_to_ball | 1 agent | - | seed 003's go-to-ball skill (``game.skill_tasks``): low-level actions, eq. 3.5 observation, 330 cycles |
+| skill_shoot_to_goal | 1 agent | - | seed 003's shooting skill: the ball kickable within 30 m of the goal, low-level actions, eq. 3.11 observation, 100 cycles |
+| skill_shoot_vs_keeper | 1 agent | scripted goalie | the shooting skill against HFO's scripted goalie |
 """
 
 from __future__ import annotations
@@ -24,6 +26,19 @@ from jaxsoccer.game.params import EnvConfig
 
 def _offense(n_off, n_def, name):
     return EnvConfig(name=name, offense_agents=1, offense_npcs=n_off - 1, defense_npcs=n_def)
+
+
+def _shoot(name, keepers):
+    return EnvConfig(
+        name=name,
+        obs="skill_shoot",
+        actions="low_level",
+        reward="ball_to_goal",
+        task="shoot_to_goal",
+        spawn="skill_shoot_to_goal",
+        defense_npcs=keepers,
+        action_mask=False,
+    )
 
 
 SCENARIOS = {
@@ -60,4 +75,6 @@ SCENARIOS = {
         # the whole offensive half (HFO's area), 330 cycles, no untouched-ball rule
         {"frames_per_trial": 330, "untouched_time": -1, "ball_x_min": 0.0, "ball_x_max": 1.0, "ball_y_min": -1.0, "ball_y_max": 1.0},
     ),
+    "skill_shoot_to_goal": (_shoot("skill_shoot_to_goal", 0), {"frames_per_trial": 100, "untouched_time": -1}),
+    "skill_shoot_vs_keeper": (_shoot("skill_shoot_vs_keeper", 1), {"frames_per_trial": 100, "untouched_time": -1}),
 }

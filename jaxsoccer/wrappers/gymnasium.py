@@ -45,7 +45,7 @@ the per-agent rewards are in ``info["agent_rewards"]``.
 (legal actions, bool ``(n,)``), ``last_action_ok`` (bool), ``reward_terms`` ({name: float}).
 
 ``import jaxsoccer`` registers ``jaxsoccer/HFO-<scenario>-v0`` for every scenario of
-:data:`GYM_SCENARIOS` (keyword arguments of ``gymnasium.make`` / ``make_vec`` are
+:data:`GYM_SCENARIOS` and the skill tasks of :data:`SKILL_GYM_SCENARIOS` (keyword arguments of ``gymnasium.make`` / ``make_vec`` are
 ``jaxsoccer.make`` overrides, e.g. ``obs="pixels"``, ``actions="low_level"``). There is no
 ``max_episode_steps``: HFO's own frames-per-trial limit truncates an episode (OUT_OF_TIME).
 """
@@ -74,6 +74,7 @@ except ImportError:  # pragma: no cover - gymnasium < 1.1
     AutoresetMode = None
 
 GYM_SCENARIOS = ("1v0", "1v1", "1v2", "2v1", "2v2", "3v3", "4v5", "defense_1v2", "defense_2v2", "empty_goal", "against_keeper")
+SKILL_GYM_SCENARIOS = ("skill_go_to_ball", "skill_shoot_to_goal", "skill_shoot_vs_keeper")  # seed 003's skill tasks
 PARAMETERISED = ("low_level", "mid_level", "any")
 _SEED_HIGH = 2**31 - 1
 
@@ -530,8 +531,9 @@ def _zero_unmasked(info, mask):
 # registration
 # ---------------------------------------------------------------------------------------------
 def register_envs():
-    """Register ``jaxsoccer/HFO-<scenario>-v0`` for every scenario in :data:`GYM_SCENARIOS`."""
-    for name in GYM_SCENARIOS:
+    """Register ``jaxsoccer/HFO-<scenario>-v0`` for every scenario in :data:`GYM_SCENARIOS` and
+    :data:`SKILL_GYM_SCENARIOS`."""
+    for name in GYM_SCENARIOS + SKILL_GYM_SCENARIOS:
         eid = gym_id(name)
         if eid in gymnasium.registry:
             continue
@@ -544,4 +546,4 @@ def register_envs():
         )
 
 
-__all__ = ["JaxSoccerGymEnv", "JaxSoccerVectorEnv", "GYM_SCENARIOS", "gym_id", "initial_key", "register_envs"]
+__all__ = ["JaxSoccerGymEnv", "JaxSoccerVectorEnv", "GYM_SCENARIOS", "SKILL_GYM_SCENARIOS", "gym_id", "initial_key", "register_envs"]
