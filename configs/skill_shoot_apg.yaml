@@ -6,13 +6,16 @@
 # surrogate of the goal indicator. The polar head executes the policy's 2-vector as (power = its
 # length, direction = its angle). 64-cycle segments cover a kick and the ball's run to the goal
 # line for most trials (a trial that a segment boundary cuts gives no gradient to its kick).
+# actor_lr 3e-3: 300K env steps, 1000 greedy trials: 1e-3 scored 20.7 %, 3e-3 73.1 %, 1e-2 (600K) 62.0 %.
+# KICK alone cannot turn or dribble: a ball behind the body kicks weakly (rcssserver's kick
+# effectiveness), and a full-power kick aimed at the goal centre scores in 447 of 512 starts.
 env:
   scenario: skill_shoot_to_goal
   overrides: {actions: kick, differentiable: true}
 algo:
   name: apg
   gamma: 0.99
-  actor_lr: 1.0e-3
+  actor_lr: 3.0e-3
   max_grad_norm: 1.0
   normalise_obs: true
   actor: {hidden: [64, 64]}

@@ -5,7 +5,8 @@
 # mapped from its bounds to [-1, 1] at the networks' input. Actions: HFO's low-level parameterised
 # DASH / TURN / TACKLE / KICK (P-DDPG). Reward: ball_to_goal (the metres the ball came closer to the
 # goal centre each cycle, + 1 on a goal), not seed 003's eqs. 3.13-3.15, whose face-goal term's
-# alpha and beta the seed does not define (spec hfo.md, seeds table).
+# alpha and beta the seed does not define (spec hfo.md, seeds table). 1.2M env steps: greedy
+# goals 9.0 % after 300K, 50.5 % after 1.2M (one seed each, 1000 trials).
 env:
   scenario: skill_shoot_to_goal
 algo:
@@ -27,8 +28,8 @@ algo:
 train:
   seeds: 1
   num_envs: 64
-  total_env_steps: 300000
-  chunk_env_steps: 30000
+  total_env_steps: 1200000
+  chunk_env_steps: 60000
   eval_episodes: 1000
   eval_max_steps: 120
   checkpoint_every: 2

@@ -11,15 +11,18 @@ GO_TO_BALL) and the evaluation:
 
 * **random starts**: ``eval.episodes`` trials of the skill's own spawn, the same starts (the same
   reset keys) for every method: success rate (Wilson 95 % interval), mean and standard deviation
-  of the cycles to success, and the mean over the starts that every method solved;
+  of the cycles to success, and the mean over the starts that every method with any success solved;
 * **fixed starts** (seed 003's Table 4.4 shape): each start of ``fixed_starts`` (player position,
   body angle, ball position) played ``eval.fixed_trials`` times (the server's noise differs per
   trial): mean and variance of the cycles to success;
 * **learning curves**: each run's chunk metrics (the exploring policy's success rate of the
   episodes that ended in the chunk) against env steps and wall time, one plot per skill.
 
-Outputs (written atomically): ``OUT/skills.json``, ``OUT/skills.md`` and ``OUT/skills.png``, and
-with ``--results FILE`` a copy of the JSON (the committed one is ``benchmarks/results/skills.json``).
+Outputs (written atomically): ``OUT/skills.json``, ``OUT/skills.md`` and ``OUT/skills.png``; with
+``--results FILE`` the report is also stored under the study's name in the JSON object ``FILE``
+(other studies' entries kept), and its table and plot are copied next to it as ``<name>.md`` and
+``<name>.png`` (the committed ones: ``benchmarks/results/skills.json``, ``skills_go_to_ball.*``,
+``skills_shoot.*``).
 """
 
 from __future__ import annotations
@@ -44,7 +47,7 @@ from jaxsoccer.algos import config as C
 from jaxsoccer.game.state import GOAL
 from jaxsoccer.policies import load_policy
 from jaxsoccer.util import compile_cache
-from jaxsoccer.util.files import atomic_write_text
+from jaxsoccer.util.files import atomic_write_bytes, atomic_write_text
 from jaxsoccer.util.provenance import code_version
 from jaxsoccer.util.stats import wilson_interval
 
@@ -230,8 +233,14 @@ def run_study(study: Dict, out: str, force: bool = False, log=lambda s: print(s,
             o, st, k = fixed_starts(env, params, s, ev["fixed_trials"], ev["seed"] + 1 + i)
             rows[s["name"]] = _cycles(*play_first_episodes(env, params, policy, o, st, k, ev["max_steps"]))
         results["fixed_starts"][name] = rows
-    both = np.all([s == GOAL for s, _ in solved.values()], axis=0) if solved else np.zeros(0, bool)
-    results["common_starts"] = {"starts": int(both.sum()), "mean_cycles": {n: float(ln[both].mean()) if both.any() else None for n, (_, ln) in solved.items()}}
+    # the starts that every method with any success solved (a method that never succeeds would leave none)
+    some = {n: v for n, v in solved.items() if np.any(v[0] == GOAL)}
+    both = np.all([s == GOAL for s, _ in some.values()], axis=0) if some else np.zeros(0, bool)
+    results["common_starts"] = {
+        "methods": sorted(some),
+        "starts": int(both.sum()),
+        "mean_cycles": {n: float(ln[both].mean()) if both.any() and n in some else None for n, (_, ln) in solved.items()},
+    }
     report = {
         "study": study["name"],
         "eval": ev,
@@ -257,7 +266,7 @@ def markdown(rep: Dict) -> str:
     n = rep["eval"]["episodes"]
     lines = [f"### {rep['study']}: {n} random starts (the same for every method)", ""]
     lines += [
-        "| method | success | 95 % CI | mean cycles to success (sd) | on the starts all solved | training wall time (compile) | env steps |",
+        "| method | success | 95 % CI | mean cycles to success (sd) | on the starts all solved (methods with any success) | training wall time (compile) | env steps |",
         "|---|---|---|---|---|---|---|",
     ]
     common = res["common_starts"]
@@ -312,6 +321,22 @@ def plot(rep: Dict, path: str) -> None:
     os.replace(tmp, path)
 
 
+def store_results(path: str, rep: Dict, out: str) -> None:
+    """Merge ``rep`` into the results file ``path`` under its study name; copy its table and plot."""
+    try:
+        with open(path) as f:
+            allrep = json.load(f)
+    except (OSError, ValueError):
+        allrep = {}
+    allrep[rep["study"]] = rep
+    atomic_write_text(path, json.dumps(allrep, indent=2) + "\n")
+    folder = os.path.dirname(os.path.abspath(path))
+    atomic_write_text(os.path.join(folder, rep["study"] + ".md"), markdown(rep))
+    with open(os.path.join(out, "skills.png"), "rb") as f:
+        data = f.read()
+    atomic_write_bytes(os.path.join(folder, rep["study"] + ".png"), data)
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m jaxsoccer.skills_study", description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", required=True, help="study config (configs/skills_*.yaml)")
@@ -328,7 +353,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 2
     if args.results:
-        atomic_write_text(args.results, json.dumps(rep, indent=2) + "\n")
+        store_results(args.results, rep, out)
     print(markdown(rep))
     return 0
 

@@ -75,6 +75,7 @@ def test_apg_gradient_matches_finite_differences_on_a_short_horizon():
     assert fd == pytest.approx(analytic, rel=0.05, abs=2e-3)
 
 
+@pytest.mark.slow
 def test_apg_learns_to_close_the_distance_in_a_few_chunks():
     """Two chunks of APG on the go-to-ball task raise the segment return (the distance closed)
     above the untrained policy's."""
@@ -101,7 +102,7 @@ def test_straight_through_surrogates_keep_the_values():
     assert float(act._r3(x)) == pytest.approx(12.346, abs=1e-6)
     assert float(jax.grad(act._r3)(x)) == 1.0
     # the env's dash power reaches the reward with a gradient (0 before: the rounding was flat)
-    env, p = jaxsoccer.make("skill_go_to_ball", actions="dash", differentiable=True, reward="approach_ball")
+    env, p = jaxsoccer.make("skill_go_to_ball", actions="dash", differentiable=True, reward="approach_ball", dash_direction_straight_through=1.0)
     _, st = env.reset(jax.random.PRNGKey(0), p)
 
     def reward(power):

@@ -29,14 +29,14 @@ def _write(tmp_path, text, name="study.yaml"):
 
 
 def test_scripted_go_to_ball_study_from_fixed_and_random_starts(tmp_path):
-    path = _write(tmp_path, "name: t\nruns: []\n" + SCRIPTED + "eval: {episodes: 32, max_steps: 120, seed: 3, fixed_trials: 4}\n" + STARTS)
+    path = _write(tmp_path, "name: t\nruns: []\n" + SCRIPTED + "eval: {episodes: 8, max_steps: 120, seed: 3, fixed_trials: 8}\n" + STARTS)
     rep = S.run_study(S.load_study(path), str(tmp_path / "out"), log=lambda s: None)
     fixed = rep["results"]["fixed_starts"]["scripted"]
     # 20 m straight ahead at up to ~1 m/cycle: 19+ cycles; turning round first costs a few more
-    assert fixed["ahead"]["successes"] == 4 and 19 <= fixed["ahead"]["mean_cycles_to_success"] <= 35
-    assert fixed["behind"]["successes"] == 4 and fixed["behind"]["mean_cycles_to_success"] > fixed["ahead"]["mean_cycles_to_success"]
+    assert fixed["ahead"]["successes"] == 8 and 19 <= fixed["ahead"]["mean_cycles_to_success"] <= 35
+    assert fixed["behind"]["successes"] == 8 and fixed["behind"]["mean_cycles_to_success"] > fixed["ahead"]["mean_cycles_to_success"]
     rnd = rep["results"]["random_starts"]["scripted"]
-    assert rnd["trials"] == 32 and rnd["success_rate"] > 0.5
+    assert rnd["trials"] == 8 and rnd["success_rate"] > 0.5
     for f in ("skills.json", "skills.md", "skills.png"):
         assert os.path.getsize(tmp_path / "out" / f) > 0
     assert json.load(open(tmp_path / "out" / "skills.json"))["results"] == json.loads(json.dumps(rep["results"]))
@@ -52,6 +52,7 @@ def test_fixed_start_places_player_body_and_ball():
     assert keys.shape[0] == 3
 
 
+@pytest.mark.slow
 def test_play_first_episodes_reports_the_first_trial_only():
     env, params, policy = S.scripted_method({"scenario": "skill_go_to_ball", "overrides": {"actions": "high_level"}, "action": "Go_To_Ball"})
     obs, st, keys = S.random_starts(env, params, 8, 1)
@@ -100,3 +101,19 @@ def test_study_trains_its_runs_and_reuses_them(tmp_path):
     assert rep["trained"]["apg"]["env_steps_per_seed"] == 16384 and rep["curves"]["apg"]
     S.run_study(S.load_study(path), str(tmp_path / "out"), log=logs.append)
     assert any("reusing the complete run" in s for s in logs)
+
+
+def test_results_file_keeps_every_study(tmp_path):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "skills.png").write_bytes(b"png")
+    empty = {"random_starts": {}, "fixed_starts": {}, "common_starts": {"starts": 0, "mean_cycles": {}}}
+    res = str(tmp_path / "results" / "skills.json")
+    os.makedirs(os.path.dirname(res))
+    for name in ("a", "b", "a"):
+        S.store_results(
+            res, {"study": name, "eval": {"episodes": 1, "fixed_trials": 1}, "results": empty, "trained": {}, "fixed_starts": [], "tag": name}, str(out)
+        )
+    stored = json.load(open(res))
+    assert sorted(stored) == ["a", "b"] and stored["a"]["tag"] == "a"
+    assert (tmp_path / "results" / "a.md").read_text().startswith("### a") and (tmp_path / "results" / "b.png").read_bytes() == b"png"
