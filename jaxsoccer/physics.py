@@ -46,6 +46,7 @@ from typing import NamedTuple
 
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jax.custom_derivatives import SymbolicZero
 
 from jaxsoccer.sim.collisions import post_bounce, resolve_collisions
@@ -188,10 +189,14 @@ DASH_DIRECTION_WARNING = (
 _warned = {"dash_direction": False}
 
 
-def _warn_dash_direction(quantised_dash) -> None:
-    if bool(quantised_dash) and not _warned["dash_direction"]:
+def _warn_dash_direction(quantised_dash):
+    """The host side of the warning: ``quantised_dash`` is one flag, or one per game of a vmapped
+    batch (one call for the whole batch); returns zeros of its shape (see ``_quantise_jvp``)."""
+    flags = np.asarray(quantised_dash)
+    if bool(np.any(flags)) and not _warned["dash_direction"]:
         _warned["dash_direction"] = True  # once per process
         warnings.warn(DASH_DIRECTION_WARNING, stacklevel=2)
+    return np.zeros(flags.shape, np.float32)
 
 
 @jax.custom_jvp
@@ -215,8 +220,13 @@ def _quantise_jvp(primals, tangents):
     if isinstance(t_dir, SymbolicZero):
         return out, via_step
     # differentiated w.r.t. a dash direction: warn (at run time, once) when a player really dashes
-    # with a quantised direction, where that derivative is 0 (no straight-through surrogate)
-    jax.debug.callback(_warn_dash_direction, jnp.any(step_ok & dashing & (jnp.asarray(through) <= 0.0)))
+    # with a quantised direction, where that derivative is 0 (no straight-through surrogate). A
+    # pure callback called once per vmapped batch (a debug callback is unrolled into one call per
+    # game: 256 games made an APG segment's gradient 100x slower); its zero output scales the
+    # tangent so the call is kept
+    flag = jnp.any(step_ok & dashing & (jnp.asarray(through) <= 0.0))
+    zero = jax.pure_callback(_warn_dash_direction, jax.ShapeDtypeStruct((), jnp.float32), flag, vmap_method="broadcast_all")
+    t_dir = t_dir * (1.0 + zero).astype(t_dir.dtype)
     return out, via_step + jnp.where(step_ok, jnp.asarray(through, t_dir.dtype) * t_dir, t_dir)
 
 

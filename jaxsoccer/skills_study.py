@@ -195,7 +195,10 @@ def learning_curve(run_dir: str) -> List[Dict]:
     rows = []
     with open(os.path.join(run_dir, "metrics.csv")) as f:
         for r in csv.DictReader(f):
-            rows.append({k: float(r[k]) for k in ("env_steps", "goal_rate", "wall_time_s") if k in r and r[k] not in ("", "nan")})
+            row = {k: float(r[k]) for k in ("env_steps", "goal_rate") if r.get(k) not in (None, "", "nan")}
+            if r.get("wall_time") not in (None, "", "nan"):
+                row["wall_time_s"] = float(r["wall_time"])  # since the run started, compile included
+            rows.append(row)
     return rows
 
 

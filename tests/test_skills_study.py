@@ -98,7 +98,7 @@ def test_study_trains_its_runs_and_reuses_them(tmp_path):
     logs = []
     rep = S.run_study(S.load_study(path), str(tmp_path / "out"), log=logs.append)
     assert set(rep["results"]["random_starts"]) == {"apg", "scripted"}
-    assert rep["trained"]["apg"]["env_steps_per_seed"] == 16384 and rep["curves"]["apg"]
+    assert rep["trained"]["apg"]["env_steps_per_seed"] == 16384 and "wall_time_s" in rep["curves"]["apg"][-1]
     S.run_study(S.load_study(path), str(tmp_path / "out"), log=logs.append)
     assert any("reusing the complete run" in s for s in logs)
 
