@@ -140,3 +140,28 @@ def test_apg_refuses_what_it_cannot_differentiate(sets, needle):
 def test_normalise_obs_is_refused_for_dqn():
     with pytest.raises(ValueError, match="normalise_obs"):
         C.loads("env: {scenario: 1v0}\nalgo: {name: dqn, normalise_obs: true}\n")
+
+
+def test_dash_direction_warning_under_vmap_is_one_batched_call(monkeypatch):
+    """Under ``vmap`` the warning's host call sees the whole batch at once (a per-game debug
+    callback made APG's gradient 20x slower); it still fires only where a quantised dash is
+    differentiated without the straight-through surrogate."""
+    import warnings
+
+    calls = []
+    real = ph._warn_dash_direction
+
+    def spy(flags):
+        calls.append(np.shape(flags))
+        return real(flags)
+
+    monkeypatch.setattr(ph, "_warn_dash_direction", spy)
+    monkeypatch.setitem(ph._warned, "dash_direction", False)
+    g = jax.jit(jax.vmap(jax.grad(ph.quantise_dash_direction), (0, None, 0, None)))
+    with warnings.catch_warnings(record=True) as w:
+        warnings.simplefilter("always")
+        out = g(jnp.asarray([10.0, 30.0, 50.0]), 45.0, jnp.asarray([False, False, False]), 0.0)
+        assert np.allclose(np.asarray(out), 0.0) and not w
+        g(jnp.asarray([10.0, 30.0, 50.0]), 45.0, jnp.asarray([False, True, False]), 0.0)
+        assert len(w) == 1
+    assert calls and all(c == (3,) for c in calls)  # one call per batch of 3, never per game

@@ -12,14 +12,15 @@ with respect to the policy parameters *through the env steps*: the actions' effe
 physics (dash, turn, kick ...), the observations the policy reads next, and the reward terms.
 One optax step (Adam at ``algo.actor_lr``, global-norm clipping at ``algo.max_grad_norm``)
 follows per segment. The env must be built with ``differentiable: true`` (fixed-count collision
-loops, dense branches) and a continuous action space (``actions: dash`` or ``move_kick``).
+loops, dense branches) and a continuous action space (``actions: dash``, ``kick`` or ``move_kick``).
 
 Where the true return has no gradient, the learner needs a smooth surrogate, chosen in the
 config and evaluated on the true task:
 
 * the reward: a success indicator (the kickable gate, a goal) has no gradient; the
-  ``approach_ball`` reward set (:mod:`jaxsoccer.game.rewards`) adds the metres gained toward the
-  ball each cycle, so the segment's return is the distance it closed;
+  ``approach_ball`` and ``ball_to_goal`` reward sets (:mod:`jaxsoccer.game.rewards`) add the
+  metres the player gained toward the ball / the ball toward the goal each cycle, so the
+  segment's return is the distance closed;
 * quantised commands: HFO quantises a dash direction to 45-degree steps, where the true
   derivative is 0; ``algo.apg.straight_through`` (default on) sets the env's
   ``PhysicsParams.dash_direction_straight_through`` to 1, a straight-through derivative. The
@@ -68,7 +69,7 @@ class APG:
         if not isinstance(action_space, spaces.Box):
             raise ValueError(
                 f"algo.name 'apg' needs a continuous (Box) action space to differentiate through; got {action_space!r} "
-                "(use env.overrides.actions: dash or move_kick)"
+                "(use env.overrides.actions: dash, kick or move_kick)"
             )
         self.algo = algo
         self.obs_shape = tuple(obs_shape)
