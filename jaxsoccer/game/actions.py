@@ -18,8 +18,7 @@ Modes (``EnvConfig.actions``):
   [0, 3], move x, y, dribble x, y.
 * ``dash``: continuous ``(A, 2)`` in [-1, 1]: dash power x 100 and direction x 180 (degrees).
 * ``kick``: continuous ``(A, 2)`` in [-1, 1]: HFO's low-level KICK, power x 100 (clipped to
-  [0, 100] as HFO's client clips it) and direction x 180 (degrees); as there, nothing is sent
-  unless the ball is kickable.
+  [0, 100] as HFO's client does) and direction x 180 (degrees); sent only while kickable.
 * ``move_kick``: continuous ``(A, 3)`` in [-1, 1]: a target (x, y) in the Xn / Yn scale and a
   speed (mapped to [0, 3] m/cycle): KICK_TO(target, speed) when kickable, else MOVE_TO(target).
 * ``any``: HFO's whole vocabulary, ``(ids (A,), params (A, 3))`` with HFO's own parameter
@@ -279,9 +278,8 @@ def sanitise(spec: ActionSpec, action):
 
 @jax.custom_jvp
 def _r3(x):
-    """HFO's client rounds powers, moments and directions to 0.001. Its derivative is taken as 1
-    (straight through: a step of 0.001 is the client's text format, not part of the model), so
-    gradients reach the commanded values (``EnvConfig.differentiable``)."""
+    """HFO's client rounds powers, moments and directions to 0.001 (its text format); the
+    derivative is taken as 1 (straight through), so gradients reach the commanded values."""
     return jnp.round(x * 1000.0) / 1000.0
 
 
