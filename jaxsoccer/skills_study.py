@@ -1,7 +1,7 @@
 """Seed 003's skill study as one command: train every learner of a skill, then compare them with
 HFO's scripted behaviour on the same starts.
 
-    python -m jaxsoccer.skills_study --config configs/skills_go_to_ball.yaml [--out DIR] [--force]
+    python -m jaxsoccer.skills_study --config configs/studies/skills_go_to_ball.yaml [--out DIR] [--force]
 
 The study config names the skill's training configs (``runs``: each a ``python -m
 jaxsoccer.train`` config, trained into ``OUT/<name>``; a run folder that already holds a
@@ -342,7 +342,7 @@ def store_results(path: str, rep: Dict, out: str) -> None:
 
 def main(argv: Optional[List[str]] = None) -> int:
     ap = argparse.ArgumentParser(prog="python -m jaxsoccer.skills_study", description=__doc__.split("\n\n")[0])
-    ap.add_argument("--config", required=True, help="study config (configs/skills_*.yaml)")
+    ap.add_argument("--config", required=True, help="study config (configs/studies/skills_*.yaml)")
     ap.add_argument("--out", default=None, help="output folder (default: runs/<study name>)")
     ap.add_argument("--force", action="store_true", help="retrain runs that are already complete")
     ap.add_argument("--results", default=None, help="also write the JSON here (e.g. benchmarks/results/skills.json)")

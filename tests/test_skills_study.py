@@ -117,3 +117,25 @@ def test_results_file_keeps_every_study(tmp_path):
     stored = json.load(open(res))
     assert sorted(stored) == ["a", "b"] and stored["a"]["tag"] == "a"
     assert (tmp_path / "results" / "a.md").read_text().startswith("### a") and (tmp_path / "results" / "b.png").read_bytes() == b"png"
+
+
+def test_shipped_study_configs_load_and_name_existing_runs():
+    """configs/studies/*.yaml are study configs (not training configs); each validates and its
+    runs' training configs load."""
+    import glob
+
+    from jaxsoccer.algos.config import load_config
+
+    here = os.path.join(os.path.dirname(__file__), "..")
+    paths = sorted(glob.glob(os.path.join(here, "configs", "studies", "*.yaml")))
+    assert len(paths) >= 2
+    cwd = os.getcwd()
+    os.chdir(here)  # run paths are relative to the repository root
+    try:
+        for p in paths:
+            study = S.load_study(p)
+            assert study["runs"] and study["scripted"] and len(study["fixed_starts"]) == 4
+            for r in study["runs"]:
+                load_config(r["config"])
+    finally:
+        os.chdir(cwd)

@@ -1,4 +1,4 @@
-# Seed 003's shoot-to-goal study on the empty goal (issue 20): python -m jaxsoccer.skills_study --config configs/skills_shoot.yaml
+# Seed 003's shoot-to-goal study on the empty goal (issue 20): python -m jaxsoccer.skills_study --config configs/studies/skills_shoot.yaml
 # Trains each run into runs/skills_shoot/<name>, then plays the learned policies and HFO's scripted
 # SHOOT from the same random starts and from the fixed starts below (25 trials each).
 name: skills_shoot

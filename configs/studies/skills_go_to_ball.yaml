@@ -1,4 +1,4 @@
-# Seed 003's go-to-ball skill study (issue 20): python -m jaxsoccer.skills_study --config configs/skills_go_to_ball.yaml
+# Seed 003's go-to-ball skill study (issue 20): python -m jaxsoccer.skills_study --config configs/studies/skills_go_to_ball.yaml
 # Trains each run (a python -m jaxsoccer.train config) into runs/skills_go_to_ball/<name>, then plays
 # the learned policies and HFO's scripted GO_TO_BALL from the same random starts and from the fixed
 # starts below (seed 003's Table 4.4 shape: 25 trials each).
