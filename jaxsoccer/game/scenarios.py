@@ -28,17 +28,13 @@ def _offense(n_off, n_def, name):
     return EnvConfig(name=name, offense_agents=1, offense_npcs=n_off - 1, defense_npcs=n_def)
 
 
+def _skill(name, obs, reward, task, spawn, keepers=0):
+    """A seed 003 skill task (``game.skill_tasks``): one agent on low-level actions, no masks."""
+    return EnvConfig(name=name, obs=obs, actions="low_level", reward=reward, task=task, spawn=spawn, defense_npcs=keepers, action_mask=False)
+
+
 def _shoot(name, keepers):
-    return EnvConfig(
-        name=name,
-        obs="skill_shoot",
-        actions="low_level",
-        reward="ball_to_goal",
-        task="shoot_to_goal",
-        spawn="skill_shoot_to_goal",
-        defense_npcs=keepers,
-        action_mask=False,
-    )
+    return _skill(name, "skill_shoot", "ball_to_goal", "shoot_to_goal", "skill_shoot_to_goal", keepers)
 
 
 SCENARIOS = {
@@ -63,15 +59,7 @@ SCENARIOS = {
         {"frames_per_trial": 500, "offense_on_ball": 1, "ball_x_min": 0.6, "ball_x_max": 0.6},
     ),
     "skill_go_to_ball": (
-        EnvConfig(
-            name="skill_go_to_ball",
-            obs="skill_go_to_ball",
-            actions="low_level",
-            reward="seed003_go_to_ball",
-            task="go_to_ball",
-            spawn="skill_go_to_ball",
-            action_mask=False,
-        ),
+        _skill("skill_go_to_ball", "skill_go_to_ball", "seed003_go_to_ball", "go_to_ball", "skill_go_to_ball"),
         # the whole offensive half (HFO's area), 330 cycles, no untouched-ball rule
         {"frames_per_trial": 330, "untouched_time": -1, "ball_x_min": 0.0, "ball_x_max": 1.0, "ball_y_min": -1.0, "ball_y_max": 1.0},
     ),
