@@ -21,7 +21,9 @@ followed by ``next_trial``, which together are ``step``. ``info`` has the same k
   them when ``truncated``): HFO's frames-per-trial limit (a time limit: learners bootstrap through
   it by default) or its untouched-ball rule (the ball left alone for ``untouched_time`` cycles, a
   failure of play: learners treat it as terminal by default); a cycle where both rules fire counts
-  as the frame limit;
+  as the frame limit; ``defense_decisions`` (P, 2) int32: the block-1 / block-2 decisions the
+  scripted agent2d field defenders' expert module took this cycle from the state before it
+  (``behaviours.defence_module``; -1 in other rows and where the module did not run);
 * ``reward_terms`` {name: (A,)}; ``episode_stats`` {length, goals (A,), passes (A,), assists (A,),
   team_goals, last_touch (slot), goals_per_player (P,)} of the episode that just ended when done,
   else of the running one.
@@ -46,7 +48,7 @@ from jax.experimental import checkify
 from jaxsoccer import physics as ph
 from jaxsoccer.behaviours import SkillContext
 from jaxsoccer.game import actions as act
-from jaxsoccer.game import features, hooks, referee, rewards, skill_tasks, spaces
+from jaxsoccer.game import defence_decisions, features, hooks, referee, rewards, skill_tasks, spaces
 from jaxsoccer.game import scripted as npc
 from jaxsoccer.game.params import EnvConfig, EnvParams
 from jaxsoccer.game.state import GOAL, IN_GAME, OUT_OF_TIME, EnvState
@@ -64,6 +66,7 @@ class SoccerEnv:
         self.num_agents = self.layout.num_agents
         self.action_spec = act.make_spec(cfg, self.layout)
         rewards.term_names(cfg.reward)  # validates the reward name
+        self.defense_module = defence_decisions.module_hook(cfg.defense_module)  # validates the name
         if cfg.spawn != "hfo" and cfg.spawn not in skill_tasks.SPAWNS and hooks.get("spawn", cfg.spawn) is None:
             custom = hooks.registered("spawn")
             raise ValueError(
@@ -192,7 +195,18 @@ class SoccerEnv:
             intents = jnp.where(invalid[:, None], 0.0, intents)
             said = jnp.where(invalid[:, None], said.at[:, 0].set(-1.0), said)
 
-        cmd_n, npc_mem = npc.npc_commands(state, params, lay, self.cfg.offense_team, self.cfg.defense_team, k_npc, dense=self.cfg.differentiable, ctx=ctx)
+        cmd_n, npc_mem, decided = npc.npc_commands(
+            state,
+            params,
+            lay,
+            self.cfg.offense_team,
+            self.cfg.defense_team,
+            k_npc,
+            dense=self.cfg.differentiable,
+            ctx=ctx,
+            module=self.defense_module,
+            decisions=True,
+        )
         is_agent = jnp.asarray(lay.is_agent)
         cmd = jax.tree.map(lambda a, n: jnp.where(is_agent, a, n), cmd_a, cmd_n)
         if self.cfg.rng == "fast":
@@ -224,6 +238,7 @@ class SoccerEnv:
         info["invalid_actions"] = invalid
         info["frame_limit"] = truncated & frame_limit
         info["untouched_limit"] = truncated & untouched_limit & ~frame_limit
+        info["defense_decisions"] = decided
         return obs, new, reward, terminated, truncated, info
 
     def _info(self, state, status, final_obs, terms, ok, params):

@@ -39,7 +39,7 @@ GOLDEN = os.path.join(HERE, "data", "golden.json")
 STEPS = 48
 # info keys added after the digests were recorded: left out of the digest (their own tests check
 # them), so that everything the env returned before is still compared bit for bit
-ADDED_INFO_KEYS = ("invalid_actions", "frame_limit", "untouched_limit")
+ADDED_INFO_KEYS = ("invalid_actions", "frame_limit", "untouched_limit", "defense_decisions")
 # training metrics added after the digests were recorded, left out likewise
 ADDED_METRICS = ("out_of_time_untouched", "out_of_time_frame_limit")
 BATCH = 3

@@ -3,6 +3,9 @@ GO_TO_BALL, MOVE_TO, KICK_TO, DRIBBLE_TO, INTERCEPT, and MOVE with its tackle.""
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
+import jax
 import jax.numpy as jnp
 import numpy as np
 
@@ -12,6 +15,7 @@ from jaxsoccer.behaviours.context import (
     GOAL_HW,
     GOAL_X,
     TACKLE_PROB_MOVE,
+    BodyCmd,
     cmd_catch,
     cmd_none,
     cmd_tackle,
@@ -162,6 +166,29 @@ def move(ctx, i, home_world=None, power=None, tackle_prob=TACKLE_PROB_MOVE):
 
     ``home_world`` (world metres) and ``power`` default to the formation position and the normal
     dash power of ``npc.py`` (spec 7.2)."""
+    m = move_parts(ctx, i, home_world, power, tackle_prob)
+    out = first_of([(m.do_tackle, m.tackle), (m.do_intercept, m.intercept)], m.position)
+    return with_ok(out, out.ok | ctx.world.coll_post[i])
+
+
+class MoveParts(NamedTuple):
+    """The pieces of :func:`move` (agent2d's Bhv_BasicMove) before it picks one: its conditions
+    and the command of each branch (``behaviours.defence_module`` names them as decisions)."""
+
+    needed: jax.Array  # the tackle rule's situation (an opponent on the ball, ...), before its probability test
+    tackle_ok: jax.Array  # success probability >= the threshold and a direction found
+    do_tackle: jax.Array  # needed & tackle_ok
+    do_intercept: jax.Array
+    arrived: jax.Array  # at the home position (go_to has nothing to do): face the ball
+    tackle: BodyCmd
+    intercept: BodyCmd
+    position: BodyCmd  # go_to home, or face the ball when arrived
+    face: BodyCmd  # turn to face the ball (ok False when facing it within 1 degree)
+    power: jax.Array  # the dash power of go_to home (the normal dash power by default)
+
+
+def move_parts(ctx, i, home_world=None, power=None, tackle_prob=TACKLE_PROB_MOVE) -> MoveParts:
+    """:func:`move`'s conditions and branch commands (see :class:`MoveParts`)."""
     fr, p, v, body = own_state(ctx, i)
     pp = ctx.pp
     self_min, mate_min, opp_min = team_reach(ctx, i)
@@ -169,7 +196,7 @@ def move(ctx, i, home_world=None, power=None, tackle_prob=TACKLE_PROB_MOVE):
     goal = jnp.asarray([GOAL_X, 0.0], p.dtype)
     near_goal = (self_min >= 5) & (safe_norm(fr.ball_pos - goal) < 10.0) & (jnp.abs(wrap_angle(vec_angle(goal - p) - body)) < deg2rad(45.0))
     needed = opponent_kickable(ctx, i) | ball_to_own_goal(fr, pp.ball_decay) | (opp_min + 3 <= jnp.minimum(self_min, mate_min)) | near_goal
-    do_tackle = (prob >= tackle_prob) & needed & found
+    tackle_ok = (prob >= tackle_prob) & found
     same = (ctx.side == ctx.side[i]) & (jnp.arange(ctx.num_players) != i) & ctx.world.enabled
     mate_kick = jnp.any(same & ctx.kickable)
     do_icpt = ~mate_kick & ((self_min <= 3) | ((self_min <= mate_min) & (self_min < opp_min + 3)))
@@ -184,5 +211,4 @@ def move(ctx, i, home_world=None, power=None, tackle_prob=TACKLE_PROB_MOVE):
     face_ang = wrap_angle(vec_angle(fr.ball_pos - (p + v)) - body)
     face = turn_cmd(ctx, i, face_ang, jnp.abs(face_ang) >= deg2rad(1.0))
     pos_cmd = select(g.ok, g, face)
-    out = first_of([(do_tackle, cmd_tackle(tdir, True)), (do_icpt, icpt)], pos_cmd)
-    return with_ok(out, out.ok | ctx.world.coll_post[i])
+    return MoveParts(needed, tackle_ok, needed & tackle_ok, do_icpt, ~g.ok, cmd_tackle(tdir, True), icpt, pos_cmd, face, jnp.asarray(power, p.dtype))

@@ -12,13 +12,20 @@ static, hashable, serialisable config) names them as it names the built-in ones.
   ``ball_vel`` (2,), ``vel`` (P, 2) and ``body`` (P,) (radians; default: kept from the last
   trial). Positions are metres in the server frame (offense attacks +x, goal at x = 52.5).
   Select it with ``EnvConfig.spawn = name`` (or ``make(..., spawn=fn)``); ``"hfo"`` is HFO's.
+* A **defense-module hook** ``module(module_params, features, block1, block2) -> (block1, block2)``
+  (pure, jittable, per defender): replaces the scripted agent2d field defenders' off-ball
+  decisions (``jaxsoccer.behaviours.defence_module``: block 1 of ``BLOCK1``, block 2 of
+  ``BLOCK2``) from the defender's features (``jaxsoccer.game.defence_decisions``) and the expert's
+  own decisions (return them to keep a block). ``module_params`` is ``EnvParams.defense_module_params``
+  (a traced pytree, e.g. network weights). Select it with ``EnvConfig.defense_module = name``;
+  ``"expert"`` (the default) is the scripted module itself.
 """
 
 from __future__ import annotations
 
 from typing import Callable, Dict
 
-_HOOKS: Dict[str, Dict[str, Callable]] = {"reward": {}, "spawn": {}}
+_HOOKS: Dict[str, Dict[str, Callable]] = {"reward": {}, "spawn": {}, "defense_module": {}}
 SPAWN_KEYS = ("ball_pos", "pos", "ball_vel", "vel", "body")
 
 
@@ -49,6 +56,11 @@ def register_reward(name: str, fn: Callable, *, overwrite: bool = False, builtin
 def register_spawn(name: str, fn: Callable, *, overwrite: bool = False) -> str:
     """Register ``fn(key, params, layout) -> dict`` as spawn ``name``; returns the name."""
     return _register("spawn", name, fn, ("hfo",), overwrite)
+
+
+def register_defense_module(name: str, fn: Callable, *, overwrite: bool = False) -> str:
+    """Register ``fn(module_params, features, block1, block2) -> (block1, block2)`` as defense module ``name``."""
+    return _register("defense_module", name, fn, ("expert",), overwrite)
 
 
 def get(kind: str, name: str):

@@ -13,7 +13,7 @@ highest unums unless ``agent_play_goalie`` (then the lowest: the first agent is 
 from __future__ import annotations
 
 import dataclasses
-from typing import Tuple
+from typing import Any, Tuple
 
 import jax
 import numpy as np
@@ -88,6 +88,9 @@ class EnvConfig:
     # what a trial is for: 'hfo' (HFO's statuses) or a skill task of jaxsoccer.game.skill_tasks
     # ('go_to_ball': success, reported as GOAL, when the agent has the ball kickable)
     task: str = "hfo"
+    # the scripted agent2d field defenders' off-ball decisions: 'expert' (their own) or a
+    # defense-module hook registered by name (game.hooks; its weights in EnvParams.defense_module_params)
+    defense_module: str = "expert"
 
     def __post_init__(self):
         for fld in dataclasses.fields(self):
@@ -225,6 +228,7 @@ class EnvParams:
     ball_y_min: float = -0.8
     ball_y_max: float = 0.8
     ball_speed_max: float = 0.0  # skill spawns: the ball's initial speed is uniform in [0, this] m/cycle
+    defense_module_params: Any = None  # the traced parameters of EnvConfig.defense_module (a pytree)
 
     def __post_init__(self):
         vals = [self.frames_per_trial, self.untouched_time, self.offense_on_ball, self.ball_x_min, self.ball_x_max, self.ball_y_min, self.ball_y_max]

@@ -49,7 +49,9 @@ import numpy as np
 
 from jaxsoccer import behaviours as sk
 from jaxsoccer import physics as ph
+from jaxsoccer.behaviours import defence_module as dm
 from jaxsoccer.behaviours.goalkeeper import goalie
+from jaxsoccer.game.defence_decisions import defender_features
 from jaxsoccer.sim import field
 from jaxsoccer.sim import geometry as geo
 from jaxsoccer.sim.sparse import sparse_cond
@@ -94,6 +96,17 @@ def trap(ctx, i):
 
 def agent2d_defender(ctx, i):
     return sk.select(ctx.kickable[i], trap(ctx, i), sk.move(ctx, i))
+
+
+def agent2d_defender_module(ctx, i, override=None):
+    """:func:`agent2d_defender` through the explicit decision module (``behaviours.defence_module``):
+    (command, block 1, block 2), the decisions the expert took (-1 where the module did not run:
+    the defender can kick the ball, or is frozen). ``override(b1, b2) -> (b1, b2)``: a deployed
+    module replacing the expert's decisions. With no override the command is
+    :func:`agent2d_defender`'s, bit for bit."""
+    cmd, b1, b2 = dm.decide_and_execute(ctx, i, override)
+    runs = ~ctx.kickable[i] & ~ctx.frozen[i]
+    return sk.select(ctx.kickable[i], trap(ctx, i), cmd), jnp.where(runs, b1, -1), jnp.where(runs, b2, -1)
 
 
 def _nearest_opp(ctx, i, fr, side):
@@ -340,14 +353,20 @@ def onball_slot(ctx):
     return s, ctx.npc[s] & ctx.kickable[s]
 
 
-def npc_commands(state, params, layout, offense_style="agent2d", defense_style="agent2d", key=None, *, dense: bool = False, ctx=None):
+def npc_commands(
+    state, params, layout, offense_style="agent2d", defense_style="agent2d", key=None, *, dense: bool = False, ctx=None, module=None, decisions: bool = False
+):
     """Body commands of every scripted player for one cycle (see the module docstring).
 
     Returns (physics.Commands over all P slots, NONE for the controlled agents; new npc_memory
     (P, 8); the agents' rows get their intentions in the env). ``key``: a jax.random key (the random styles draw from it); None = all draws 0.5.
     ``dense=True`` computes the on-ball planners in every game instead of only where a scripted
     player has the ball (same result; for reverse-mode autodiff through the step). ``ctx``: the
-    cycle's SkillContext if the caller built it already (None: built from ``state``).
+    cycle's SkillContext if the caller built it already (None: built from ``state``). ``module``:
+    a defense-module hook (``game.hooks``) deciding for the agent2d field defenders, with
+    ``params.defense_module_params``. ``decisions=True`` also returns the (P, 2) int32 block-1 /
+    block-2 decisions of the expert module in every agent2d field defender's row (-1 elsewhere and
+    where the module did not run).
     """
 
     world = state.world
@@ -444,11 +463,20 @@ def npc_commands(state, params, layout, offense_style="agent2d", defense_style="
         if st == "passive":
             continue
         groups.setdefault((st, role), []).append(s)
+    decided = jnp.full((P, 2), -1, jnp.int32)
     for (st, role), slots in groups.items():
+        if role == "field" and st == "agent2d":
+            if module is None:
+                override = lambda i: None
+            else:
+                mp = params.defense_module_params
+                override = lambda i: lambda b1, b2: module(mp, defender_features(ctx.world, layout, i), b1, b2)
+            c, b1, b2 = _vmap_cmd(lambda i: agent2d_defender_module(ctx, i, override(i)), slots)
+            kind, power, angle = put(slots, c, kind, power, angle)
+            decided = decided.at[jnp.asarray(np.array(slots, np.int32))].set(jnp.stack([b1, b2], -1))
+            continue
         if role == "goalie":
             fn = lambda i: goalie(ctx, i)
-        elif st == "agent2d":
-            fn = lambda i: agent2d_defender(ctx, i)
         elif st == "handcoded":
             fn = lambda i: handcoded_defender(ctx, i)
         else:
@@ -467,7 +495,7 @@ def npc_commands(state, params, layout, offense_style="agent2d", defense_style="
         mem = mem.at[ridx, sk.RECEIVE_COLUMNS].set(rrows.astype(dt))
     if onb_styles:
         mem = hear_passes(mem, said[None], layout, offense_style)
-    return cmds, mem
+    return (cmds, mem, decided) if decisions else (cmds, mem)
 
 
 def hear_passes(memory, said, layout, offense_style="agent2d"):
@@ -494,6 +522,7 @@ __all__ = [
     "npc_commands",
     "agent2d_onball",
     "agent2d_defender",
+    "agent2d_defender_module",
     "handcoded_onball",
     "handcoded_defender",
     "random_onball",

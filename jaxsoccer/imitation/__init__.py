@@ -1,0 +1,1 @@
+"""Seed 000: structure-preserving offline imitation of the scripted defence (record, OLE, train, deploy)."""
