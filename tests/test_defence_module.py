@@ -17,15 +17,21 @@ from jaxsoccer.imitation.record import field_defenders, recording_env
 
 @pytest.fixture(scope="module")
 def states_3v3():
-    """Mid-game states of scripted 3v3 trials (16 games x 40 cycles)."""
+    """512 random 3v3 states (players, ball, velocities and bodies uniform over the HFO area; a
+    third of them with the ball next to an attacker), no env step compiled."""
     env, params = recording_env("3v3")
-    _, st = jax.vmap(env.reset, in_axes=(0, None))(jax.random.split(jax.random.PRNGKey(3), 16), params)
-    step = jax.jit(jax.vmap(lambda k, s: env.step(k, s, jnp.zeros((0,), jnp.int32), params)[1]))
-    out = []
-    for t in range(40):
-        st = step(jax.random.split(jax.random.PRNGKey(100 + t), 16), st)
-        out.append(st)
-    return env, params, jax.tree.map(lambda *x: jnp.concatenate(x), *out)
+    n, P = 512, env.layout.num_players
+    _, st = jax.vmap(env.reset, in_axes=(0, None))(jax.random.split(jax.random.PRNGKey(3), n), params)
+    k = jax.random.split(jax.random.PRNGKey(4), 6)
+    pos = jax.random.uniform(k[0], (n, P, 2), minval=jnp.array([-5.0, -30.0]), maxval=jnp.array([52.0, 30.0]))
+    vel = jax.random.uniform(k[1], (n, P, 2), minval=-0.6, maxval=0.6)
+    body = jax.random.uniform(k[2], (n, P), minval=-jnp.pi, maxval=jnp.pi)
+    ball = jax.random.uniform(k[3], (n, 2), minval=jnp.array([-5.0, -30.0]), maxval=jnp.array([52.0, 30.0]))
+    near = pos[:, 0] + jax.random.uniform(k[4], (n, 2), minval=-0.8, maxval=0.8)
+    ball = jnp.where((jnp.arange(n) % 3 == 0)[:, None], near, ball)
+    bvel = jax.random.uniform(k[5], (n, 2), minval=-2.0, maxval=2.0)
+    world = st.world.replace(pos=pos, vel=vel, body=body, ball_pos=ball, ball_vel=bvel)
+    return env, params, st.replace(world=world)
 
 
 def test_module_gives_the_agent2d_defenders_commands(states_3v3):
@@ -73,9 +79,6 @@ def test_expert_decisions_on_hand_built_parts():
 def test_a_deployed_module_replaces_the_decisions(states_3v3):
     env, params, states = states_3v3
     lay = env.layout
-    st = jax.tree.map(lambda x: x[5], states)
-    ctx = sk.SkillContext.create(st.world, params, lay, st.npc_memory)
-    i = field_defenders(lay)[0]
     seen = {}
 
     def always_intercept(mp, feats, b1, b2):
@@ -83,20 +86,28 @@ def test_a_deployed_module_replaces_the_decisions(states_3v3):
         return jnp.int32(dm.INTERCEPT) + 0 * mp, b2
 
     hooks.register_defense_module("test.always_intercept", always_intercept, overwrite=True)
-    env2, p2 = recording_env("3v3", defense_module="test.always_intercept")
+    env2, p2 = recording_env("3v3", defense_module="test.always_intercept")  # the env takes it by name
+    assert env2.defense_module is always_intercept
     p2 = p2.replace(defense_module_params=jnp.int32(0))
-    cmds, _, dec = npc.npc_commands(st, p2, lay, defense_style="agent2d", module=hooks.get("defense_module", "test.always_intercept"), decisions=True)
-    want = sk.intercept(ctx, i)
-    if not bool(ctx.kickable[i]):
-        assert int(cmds.kind[i]) == int(want.kind) and float(cmds.power[i]) == float(want.power) and float(cmds.angle[i]) == float(want.angle)
+    slots = field_defenders(lay)
+
+    def run(st):
+        ctx = sk.SkillContext.create(st.world, params, lay, st.npc_memory)
+        cmds, _, dec = npc.npc_commands(st, p2, lay, module=always_intercept, decisions=True)
+        _, _, dec0 = npc.npc_commands(st, params, lay, decisions=True)
+        want = [sk.intercept(ctx, i) for i in slots]
+        return cmds, dec, dec0, want, ctx.kickable
+
+    cmds, dec, dec0, want, kickable = jax.jit(jax.vmap(run))(jax.tree.map(lambda x: x[:64], states))
+    for j, i in enumerate(slots):
+        off = ~np.asarray(kickable[:, i])
+        for f in ("kind", "power", "angle"):
+            np.testing.assert_array_equal(np.asarray(getattr(cmds, f))[off, i], np.asarray(getattr(want[j], f))[off])
     assert seen["shape"] == (feature_count(lay),)
-    # the recorded decisions stay the expert's
-    _, _, dec0 = npc.npc_commands(st, params, lay, decisions=True)
-    np.testing.assert_array_equal(np.asarray(dec), np.asarray(dec0))
-    # the env takes it by name
-    obs, s0 = env2.reset(jax.random.PRNGKey(0), p2)
-    out = jax.jit(env2.step)(jax.random.PRNGKey(1), s0, jnp.zeros((0,), jnp.int32), p2)
-    assert out[5]["defense_decisions"].shape == (lay.num_players, 2)
+    np.testing.assert_array_equal(np.asarray(dec), np.asarray(dec0))  # the recorded decisions stay the expert's
+    others = [s for s in range(lay.num_players) if s not in slots]
+    assert (np.asarray(dec0)[:, others] == -1).all()  # the goalie and the offense have no module
+    assert (np.asarray(dec0)[:, slots] >= 0).any()
 
 
 def test_unknown_module_is_refused():
@@ -104,7 +115,7 @@ def test_unknown_module_is_refused():
         recording_env("3v3", defense_module="nope")
 
 
-def test_features_and_info_rows(states_3v3):
+def test_features(states_3v3):
     env, params, states = states_3v3
     lay = env.layout
     st = jax.tree.map(lambda x: x[0], states)
@@ -115,8 +126,6 @@ def test_features_and_info_rows(states_3v3):
     off = np.asarray(lay.offense_slots)
     h = off[np.argmin(np.linalg.norm(np.asarray(st.world.pos)[off] - np.asarray(st.world.ball_pos), axis=-1))]
     rel = -(np.asarray(st.world.pos[h]) - np.asarray(st.world.pos[i])) / 20.0
-    np.testing.assert_allclose(np.asarray(f[-4:-2]), rel, rtol=1e-6)
-    out = jax.jit(env.step)(jax.random.PRNGKey(1), st, jnp.zeros((0,), jnp.int32), params)
-    dec = np.asarray(out[5]["defense_decisions"])
-    others = [s for s in range(lay.num_players) if s not in field_defenders(lay)]
-    assert (dec[others] == -1).all()  # the goalie and the offense have no module
+    np.testing.assert_allclose(np.asarray(f[-8:-6]), rel, rtol=1e-6)
+    np.testing.assert_allclose(np.asarray(f[-4:-2]), -np.asarray(st.world.ball_vel), rtol=1e-6)
+    np.testing.assert_allclose(np.asarray(f[-2:]), -np.asarray(st.world.vel[i]), rtol=1e-6)
