@@ -48,5 +48,10 @@ configurations:
   - {name: flat, kind: flat, scope: flat, lambda: [0.0, 0.0]}
   - {name: flat_0.5_0, kind: flat, scope: flat, lambda: [0.5, 0.0]}
   - {name: structured, kind: structured, block1: block1_reduced, block2: block2}
+  # short OLE episodes (10 steps) with class-uniform starts: the start sampler then sets what the
+  # learner sees (with 200-step episodes most transitions follow the recorded chains, 84 % handover);
+  # on the held-out trials this raised block 1's intercept recall from 0.70 to 0.86 (one run each)
+  - {name: block1_reduced_short, kind: block1, scope: block1_reduced, lambda: [0.0, 0.0], ole: {max_steps: 10, balance: 1.0}}
+  - {name: block1_reduced_short_0.5_0, kind: block1, scope: block1_reduced, lambda: [0.5, 0.0], ole: {max_steps: 10, balance: 1.0}}
 # 16,000 trials per configuration in games of 20 consecutive trials of one env
 eval: {trials: 16000, game_trials: 20, num_envs: 800, seed: 2026}

@@ -140,3 +140,17 @@ def test_tiny_study_end_to_end(tmp_path):
     rep2 = S.run_study(copy.deepcopy(study), out, log=logs.append)
     assert any("reusing the complete run" in m for m in logs)
     assert rep2["configurations"]["baseline1"]["diff"] == rep["configurations"]["baseline1"]["diff"]
+
+
+def test_recorder_refuses_bad_settings(tmp_path):
+    from jaxsoccer.imitation import record as rec
+
+    with pytest.raises(ValueError, match="decisions = 0"):
+        rec.record(str(tmp_path), decisions=0)
+    with pytest.raises(ValueError, match="needs >= 2"):
+        rec.recording_env("1v1")
+    env, _ = rec.recording_env("4v5")
+    assert env.num_agents == 0 and rec.field_defenders(env.layout) == [s for s in env.layout.defense_slots if not env.layout.goalie[s]]
+    (tmp_path / "manifest.json").write_text(json.dumps({"settings": {"scenario": "3v3"}}))
+    with pytest.raises(ValueError, match="holds a different recording"):
+        rec.record(str(tmp_path), decisions=10)

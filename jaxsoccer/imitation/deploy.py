@@ -94,14 +94,21 @@ def module_hook(kind: str, nets: Dict[str, Net]):
     return hook
 
 
-def deployed_env(scenario: str, kind: str, nets: Dict[str, Net], name: str):
-    """(env, params) of ``scenario`` (every player scripted) with the module ``kind`` deployed
-    under the hook name ``name`` (one name per kind and network shapes: one compile each)."""
+_ENVS: Dict = {}
+
+
+def deployed_env(scenario: str, kind: str, nets: Dict[str, Net]):
+    """(env, params) of ``scenario`` (every player scripted) with the module ``kind`` deployed.
+    Networks of the same kind, scopes and classes share one env (their weights are traced
+    parameters), so evaluating several of them compiles the env step once."""
     hook = module_hook(kind, nets)
     if hook is None:
         return recording_env(scenario)
-    hooks.register_defense_module(name, hook, overwrite=True)
-    return recording_env(scenario, defense_module=name)
+    name = f"imitation.{scenario}.{kind}." + ".".join(f"{k}:{v.scope}:{'|'.join(v.class_names)}" for k, v in sorted(nets.items()))
+    if name not in _ENVS:
+        hooks.register_defense_module(name, hook, overwrite=True)
+        _ENVS[name] = recording_env(scenario, defense_module=name)
+    return _ENVS[name]
 
 
 def _chunk_fn(env, num_envs: int, cycles: int):

@@ -13,12 +13,14 @@
 A configuration: ``{name, kind}`` with kind ``expert`` (Baseline 1), ``always_handover``
 (Baseline 2), or a learned kind (``block1``, ``block2``, ``flat``: ``scope`` and ``lambda: [l1,
 l2]`` of its OLE; ``structured``: ``block1`` and ``block2`` name two learned configurations whose
-networks it deploys together).
+networks it deploys together). A learned configuration may set its own ``ole: {tau, balance,
+max_steps}`` over the study's.
 """
 
 from __future__ import annotations
 
 import copy
+import hashlib
 import json
 import os
 import sys
@@ -61,6 +63,11 @@ def load_study(path: str) -> Dict:
         if c["kind"] in LEARNED:
             if c.get("scope") not in SCOPE_OF[c["kind"]]:
                 raise ValueError(f"{path}: configuration {c['name']!r} (kind {c['kind']}) needs scope in {SCOPE_OF[c['kind']]}, got {c.get('scope')!r}")
+            extra = c.get("ole", {})
+            if not isinstance(extra, dict) or set(extra) - {"tau", "balance", "max_steps"}:
+                raise ValueError(
+                    f"{path}: configuration {c['name']!r}: ole may set tau, balance and max_steps only (the split and folding are the study's), got {extra!r}"
+                )
             lam = c.get("lambda", [0.0, 0.0])
             if not (isinstance(lam, list) and len(lam) == 2 and all(isinstance(v, (int, float)) and v >= 0 for v in lam)):
                 raise ValueError(f"{path}: configuration {c['name']!r}: lambda must be [lambda1, lambda2] >= 0, got {lam!r}")
@@ -78,6 +85,7 @@ def load_study(path: str) -> Dict:
 def _train_dict(study: Dict, demos: str, conf: Dict) -> Dict:
     learner = copy.deepcopy(study["learner"])
     o = dict(study.get("ole", {}))
+    o.update(conf.get("ole", {}))  # a configuration's own episode settings
     o.update(data=demos, scope=conf["scope"], lambda1=float(conf.get("lambda", [0, 0])[0]), lambda2=float(conf.get("lambda", [0, 0])[1]))
     learner["env"] = {"scenario": "ole", "overrides": o, "imports": ["jaxsoccer.imitation.ole"]}
     return learner
@@ -112,6 +120,10 @@ def train_run(conf: Dict, cfg: C.Config, run_dir: str, force: bool, log) -> floa
     if os.path.isfile(info_path) and not force:
         with open(info_path) as f:
             info = json.load(f)
+        old = os.path.join(run_dir, "config.yaml")
+        diff = T._config_diff(C.load_config(old), cfg) if os.path.isfile(old) else ["config.yaml missing"]
+        if diff:
+            raise ValueError(f"{run_dir} holds a run of another config (it differs in {', '.join(diff)}); pass --force to retrain it, or choose another --out")
         if info.get("status") == "complete":
             log(f"[imitation] {conf['name']}: reusing the complete run in {run_dir}")
             return float(info.get("wall_time_total_s", info.get("wall_time_s", 0.0)))
@@ -122,9 +134,16 @@ def train_run(conf: Dict, cfg: C.Config, run_dir: str, force: bool, log) -> floa
     return time.time() - t0
 
 
-def evaluation(path: str, ev: Dict, env, eparams, module_params, force: bool, log, name: str, kind: str) -> Dict:
-    """:func:`deploy.evaluate_team` of one configuration, stored in ``path`` (reused when there)."""
+def _file_digest(path: str) -> str:
+    with open(path, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()[:16]
+
+
+def evaluation(path: str, ev: Dict, env, eparams, module_params, force: bool, log, name: str, kind: str, policies=()) -> Dict:
+    """:func:`deploy.evaluate_team` of one configuration, stored in ``path`` (reused when there
+    with the same settings and the same networks: ``policies``, their policy files)."""
     settings = {k: ev.get(k, d) for k, d in (("trials", 16_000), ("game_trials", 20), ("num_envs", 800), ("seed", 2026))}
+    settings["networks"] = [_file_digest(p) for p in policies]
     if os.path.isfile(path) and not force:
         with open(path) as f:
             old = json.load(f)
@@ -132,7 +151,7 @@ def evaluation(path: str, ev: Dict, env, eparams, module_params, force: bool, lo
             log(f"[imitation] {name}: reusing its evaluation in {path}")
             return {k: (np.asarray(v) if k in ("scored", "conceded", "diff") else v) for k, v in old.items()}
     log(f"[imitation] evaluating {name} ({kind}) over {settings['trials']} trials")
-    res = deploy.evaluate_team(env, eparams, module_params=module_params, **settings)
+    res = deploy.evaluate_team(env, eparams, module_params=module_params, **{k: v for k, v in settings.items() if k != "networks"})
     res["settings"] = settings
     os.makedirs(os.path.dirname(path), exist_ok=True)
     atomic_write_text(path, json.dumps(_jsonable(res)) + "\n")
@@ -173,14 +192,21 @@ def run_study(study: Dict, out: str, force: bool = False, log=lambda s: print(s,
             c, (net, prm) = nets[nm]
             slot = "flat" if c["kind"] == "flat" else c["kind"]
             net_map[slot], params[slot] = net, prm
-        shapes = "_".join(f"{k}{len(v.class_names)}" for k, v in sorted(net_map.items()))
-        env, eparams = deploy.deployed_env(r.get("scenario", "3v3"), kind, net_map, f"imitation.{kind}.{shapes}")
-        res = evaluation(os.path.join(out, "eval", conf["name"] + ".json"), ev, env, eparams, params or None, force, log, conf["name"], kind)
+        env, eparams = deploy.deployed_env(r.get("scenario", "3v3"), kind, net_map)
+        pols = [os.path.join(out, "runs", nm, "policy.msgpack") for nm in picks]
+        res = evaluation(os.path.join(out, "eval", conf["name"] + ".json"), ev, env, eparams, params or None, force, log, conf["name"], kind, pols)
         results[conf["name"]] = res
         if base is None and kind == "expert":
             base = res
         summ = deploy.game_summary(res, None if res is base else base)
-        summ.update(kind=kind, scope=conf.get("scope"), lam=conf.get("lambda"), eval_wall_s=round(res["wall_s"], 1), status_counts=res["status_counts"])
+        summ.update(
+            kind=kind,
+            scope=conf.get("scope"),
+            lam=conf.get("lambda"),
+            ole=conf.get("ole"),
+            eval_wall_s=round(res["wall_s"], 1),
+            status_counts=res["status_counts"],
+        )
         if conf["name"] in train_s:
             summ["train_wall_s"] = round(train_s[conf["name"]], 1)
         report["configurations"].setdefault(conf["name"], {}).update(summ)
