@@ -286,13 +286,17 @@ def plot(rep: Dict, path: str) -> None:
     import matplotlib.pyplot as plt
 
     fig, ax = plt.subplots(figsize=(6, 4))
+    lines = []
     for n, c in rep["configurations"].items():
         if "held_out" in c and "diff" in c:
             ax.errorbar(c["held_out"]["macro_f1"], c["diff"]["mean"], yerr=1.96 * c["diff"]["se"], fmt="o", capsize=3)
             ax.annotate(n, (c["held_out"]["macro_f1"], c["diff"]["mean"]), fontsize=7, xytext=(3, 3), textcoords="offset points")
         elif "diff" in c:
-            ax.axhline(c["diff"]["mean"], ls="--", lw=0.8, color="grey")
-            ax.annotate(n, (0.0, c["diff"]["mean"]), fontsize=7, color="grey")
+            lines.append((n, c["diff"]["mean"]))
+    x0 = ax.get_xlim()[0]
+    for n, y in lines:  # the configurations without a network (the baselines, the structured pair)
+        ax.axhline(y, ls="--", lw=0.8, color="grey")
+        ax.annotate(n, (x0, y), fontsize=7, color="grey", xytext=(2, 2), textcoords="offset points")
     ax.set_xlabel("held-out macro F1")
     ax.set_ylabel("goal difference per game (captures - goals)")
     ax.set_title(rep["name"])
