@@ -26,6 +26,7 @@ INFO_KEYS = {
     "invalid_actions",
     "frame_limit",
     "untouched_limit",
+    "defense_decisions",
 }
 STAT_KEYS = {"length", "goals", "passes", "assists", "team_goals", "last_touch", "goals_per_player"}
 
@@ -100,8 +101,8 @@ def test_contract_full_matrix(scenario, obs, actions):
 
 def test_all_registered_scenarios_build():
     for name in jaxsoccer.registered():
-        if name.startswith("probe/"):
-            continue
+        if name.startswith("probe/") or name == "ole":
+            continue  # the learners' probe MDPs and seed 000's offline env (recorded data: test_ole.py) are not games
         env, params = jaxsoccer.make(name)
         assert env.num_agents >= 1 and env.observation_space(params).shape[0] == env.num_agents
 
