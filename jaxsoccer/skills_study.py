@@ -47,7 +47,7 @@ from jaxsoccer.algos import config as C
 from jaxsoccer.game.state import GOAL
 from jaxsoccer.policies import load_policy
 from jaxsoccer.util import compile_cache
-from jaxsoccer.util.files import atomic_write_bytes, atomic_write_text
+from jaxsoccer.util.files import atomic_write_bytes, atomic_write_text, save_figure
 from jaxsoccer.util.provenance import code_version
 from jaxsoccer.util.stats import wilson_interval
 
@@ -318,10 +318,7 @@ def plot(rep: Dict, path: str) -> None:
         ax.legend(fontsize=8)
     fig.suptitle(rep["study"])
     fig.tight_layout()
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=110)
-    plt.close(fig)
-    os.replace(tmp, path)
+    save_figure(fig, path, dpi=110)
 
 
 def store_results(path: str, rep: Dict, out: str) -> None:

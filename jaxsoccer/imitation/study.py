@@ -34,7 +34,7 @@ from jaxsoccer import train as T
 from jaxsoccer.algos import config as C
 from jaxsoccer.imitation import deploy, ole
 from jaxsoccer.imitation import record as rec
-from jaxsoccer.util.files import atomic_write_text
+from jaxsoccer.util.files import atomic_write_text, save_figure
 from jaxsoccer.util.provenance import code_version
 
 LEARNED = ("block1", "block2", "flat")
@@ -301,10 +301,7 @@ def plot(rep: Dict, path: str) -> None:
     ax.set_ylabel("goal difference per game (captures - goals)")
     ax.set_title(rep["name"])
     fig.tight_layout()
-    tmp = path + ".tmp.png"
-    fig.savefig(tmp, dpi=120)
-    plt.close(fig)
-    os.replace(tmp, path)
+    save_figure(fig, path, dpi=120)
 
 
 def _jsonable(x):
