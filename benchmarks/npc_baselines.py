@@ -265,12 +265,23 @@ def main(argv=None):
         print(
             f"{name:>8} {g:6.1f} [{lo:5.1f}, {hi:5.1f}] {('%.1f' % real) if real is not None else '-':>15} {gap:>6}  {100 * r['captured_rate']:7.1f} {100 * r['out_of_bounds_rate']:5.1f} {100 * r['out_of_time_rate']:5.1f} {r['mean_length']:7.1f}"
         )
-    payload = {
-        "benchmark": "npc_baselines",
-        "machine": machine_info(),
-        "settings": {"physics_noise": True, "spawn": "HFO defaults", "frames_per_trial": 1000, "untouched_time": 100, "styles": "agent2d vs agent2d"},
-        "scenarios": res,
-    }
+    import json
+    import os
+
+    from benchmarks.common import RESULTS
+
+    # the scenarios not measured now, the step cost and the notes of the committed file are kept
+    path = os.path.join(RESULTS, "npc.json")
+    payload = json.load(open(path)) if os.path.exists(path) else {}
+    scenarios = payload.get("scenarios", {})
+    for name, r in res.items():
+        scenarios[name] = dict(r, measured=machine_info()["date"])
+    payload.update(
+        benchmark="npc_baselines",
+        machine=machine_info(),
+        settings={"physics_noise": True, "spawn": "HFO defaults", "frames_per_trial": 1000, "untouched_time": 100, "styles": "agent2d vs agent2d"},
+        scenarios=scenarios,
+    )
     if a.cost:
         payload["step_cost"] = step_cost()
         print("step cost (2v2, batch 1024):", {k: f"{v['games_per_s']:,.0f} games/s" for k, v in payload["step_cost"].items()})

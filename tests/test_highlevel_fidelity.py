@@ -66,6 +66,7 @@ def test_dribble_never_shoots_and_queues_its_dashes(one_v_zero):
     assert float(jnp.sum(jnp.abs(s2.npc_memory[0, act.INTENT_COLUMNS]))) == 0.0
 
 
+@pytest.mark.slow  # statistical / end-to-end: compile-bound, kept out of the default run
 def test_dribble_never_kicks_at_shot_speed_over_many_trials():
     env, params = jaxsoccer.make("1v0", actions="any", action_mask=False)
     B, T = 32, 150
@@ -119,6 +120,25 @@ def test_tackle_v12_skips_backward_directions_and_prefers_the_goal(one_v_zero):
     # the ray of the chosen direction crosses the goal line inside |y| < 7.01 - 3
     y = 5.6 + np.tan(absolute) * (52.5 - 40.8)
     assert abs(y) < 4.01, f"the tackle aims at y = {y:.1f} on the goal line"
+
+
+def test_move_judges_the_tackle_by_the_foul_probability_outside_the_own_penalty_area(one_v_zero):
+    env, params, _ = one_v_zero
+    pp = params.physics
+    # the ball 1.6 m straight ahead: tackle 1 - 0.8^6 = 0.74 < 0.8, foul 1 - 0.8^10 = 0.89
+    for x, foul_expected in ((10.0, True), (-45.0, False)):
+        state = _state_with(env, params, (x, 0.0), 0.0, (x + 1.6, 0.0))
+        ctx = sk.SkillContext.create(state.world, params, env.layout, state.npc_memory)
+        prob, foul = sk.tackle_or_foul_prob(ctx, 0)
+        tackle = 1.0 - (1.6 / pp.tackle_dist) ** pp.tackle_exponent
+        foul_p = 1.0 - (1.6 / pp.tackle_dist) ** pp.foul_exponent
+        assert bool(foul) == foul_expected
+        np.testing.assert_allclose(float(prob), foul_p if foul_expected else tackle, rtol=1e-5)
+    # a foul tackle travels to the server as the foul flag
+    c = sk.commands_of(jnp.asarray([ph.TACKLE, ph.TACKLE, ph.DASH]), jnp.asarray([1.0, 0.0, 80.0]), jnp.asarray([10.0, 10.0, 0.0]))
+    assert np.asarray(c.foul).tolist() == [True, False, False]
+    np.testing.assert_allclose(np.asarray(c.power), [0.0, 0.0, 80.0])
+    assert int(sk.cmd_tackle(5.0, True, True).power) == 1 and float(sk.cmd_tackle(5.0).power) == 0.0
 
 
 def _two_v_one(agent_xy, mate_xy, ball, ball_vel=(0.0, 0.0), **make_kw):

@@ -107,6 +107,7 @@ from jaxsoccer.behaviours.context import (  # noqa: F401
     cmd_none,
     cmd_tackle,
     cmd_turn,
+    commands_of,
     control_radius,
     dash_dist,
     first_of,
@@ -178,6 +179,7 @@ from jaxsoccer.behaviours.high_level import (  # noqa: F401
     noop,
     reorient,
     tackle_choice,
+    tackle_or_foul_prob,
     tackle_v12,
 )
 from jaxsoccer.behaviours.holding import (  # noqa: F401

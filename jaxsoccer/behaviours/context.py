@@ -87,9 +87,11 @@ def cmd_kick(power, direction_deg, ok=True):
     return BodyCmd.make(ph.KICK, power, jnp.asarray(direction_deg, power.dtype), ok, power.dtype)
 
 
-def cmd_tackle(direction_deg, ok=True):
+def cmd_tackle(direction_deg, ok=True, foul=False):
+    """A tackle towards ``direction_deg``; ``foul`` marks it as a foul tackle (``(tackle dir on)``,
+    carried in the otherwise unused power slot as 1; :func:`commands_of` turns it into the flag)."""
     d = jnp.asarray(direction_deg)
-    return BodyCmd.make(ph.TACKLE, jnp.zeros_like(d), d, ok, d.dtype)
+    return BodyCmd.make(ph.TACKLE, jnp.where(jnp.asarray(foul), 1.0, 0.0).astype(d.dtype), d, ok, d.dtype)
 
 
 def cmd_catch(direction_deg, ok=True):
@@ -114,9 +116,19 @@ def with_ok(cmd: BodyCmd, ok) -> BodyCmd:
     return cmd.replace(ok=jnp.asarray(ok, bool))
 
 
+def commands_of(kind, power, angle, dtype=None) -> ph.Commands:
+    """(P,) command kinds, powers and angles of body commands -> physics.Commands for one cycle (a
+    TACKLE whose power slot holds 1 is a foul tackle, see :func:`cmd_tackle`)."""
+    kind = jnp.asarray(kind, jnp.int32)
+    power = jnp.asarray(power)
+    foul = (kind == ph.TACKLE) & (power > 0.5)
+    power = jnp.where(kind == ph.TACKLE, 0.0, power).astype(power.dtype)
+    return ph.Commands.make(kind, power, angle, foul=foul, dtype=dtype if dtype is not None else power.dtype)
+
+
 def to_commands(cmds: BodyCmd, dtype=None) -> ph.Commands:
     """A (P,) BodyCmd batch -> physics.Commands for one cycle."""
-    return ph.Commands.make(cmds.kind, cmds.power, cmds.angle, dtype=dtype if dtype is not None else cmds.power.dtype)
+    return commands_of(cmds.kind, cmds.power, cmds.angle, dtype)
 
 
 # ------------------------------------------------------------------------------------ context

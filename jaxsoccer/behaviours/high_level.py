@@ -14,6 +14,8 @@ from jaxsoccer.behaviours.context import (
     CATCH_AIM_DEG,
     GOAL_HW,
     GOAL_X,
+    PEN_HW,
+    PEN_X,
     TACKLE_PROB_MOVE,
     BodyCmd,
     cmd_catch,
@@ -102,6 +104,23 @@ def tackle_choice(ctx, i):
 
 
 TACKLE_DIRS = np.arange(-180.0, 180.0, 10.0)  # executeV12's absolute directions (degrees)
+FOUL_AREA_MARGIN = 0.5  # Bhv_BasicTackle (v14): fouls only with the ball 0.5 m outside the own penalty area
+
+
+def tackle_or_foul_prob(ctx, i):
+    """(success probability, foul) of agent2d's ``Bhv_BasicTackle`` in protocol version 14 (HFO's
+    agents; spec 4.3): with the ball more than 0.5 m outside the own penalty area, the foul
+    probability (the tackle formula with ``foul_exponent``) replaces the tackle probability when
+    it is higher, and the tackle is then sent as a foul (``(tackle dir on)``; the server applies
+    the foul exponent only while an opponent can kick the ball)."""
+    fr = ctx.frame(i)
+    pp = ctx.pp
+    tackle = 1.0 - jnp.minimum(ph.tackle_fail_prob(ctx.world, pp)[i], 1.0)
+    foul_p = 1.0 - jnp.minimum(ph.tackle_fail_prob(ctx.world, pp, foul=jnp.ones((ctx.num_players,), bool))[i], 1.0)
+    b = fr.ball_pos
+    outside = (b[0] > -PEN_X + FOUL_AREA_MARGIN) | (jnp.abs(b[1]) > PEN_HW + FOUL_AREA_MARGIN)
+    foul = outside & (tackle < foul_p)
+    return jnp.where(foul, foul_p, tackle), foul
 
 
 def tackle_v12(ctx, i):
@@ -117,7 +136,7 @@ def tackle_v12(ctx, i):
     fr, p, v, body = own_state(ctx, i)
     pp = ctx.pp
     dt = p.dtype
-    prob = 1.0 - jnp.minimum(ph.tackle_fail_prob(ctx.world, pp)[i], 1.0)
+    prob, _ = tackle_or_foul_prob(ctx, i)
     b, vb = fr.ball_pos, fr.ball_vel
     a = jnp.asarray(np.deg2rad(TACKLE_DIRS), dt)
     rel = jnp.abs(wrap_angle(a - body))
@@ -193,6 +212,7 @@ def move_parts(ctx, i, home_world=None, power=None, tackle_prob=TACKLE_PROB_MOVE
     pp = ctx.pp
     self_min, mate_min, opp_min = team_reach(ctx, i)
     prob, tdir, found = tackle_v12(ctx, i)
+    _, foul = tackle_or_foul_prob(ctx, i)
     goal = jnp.asarray([GOAL_X, 0.0], p.dtype)
     near_goal = (self_min >= 5) & (safe_norm(fr.ball_pos - goal) < 10.0) & (jnp.abs(wrap_angle(vec_angle(goal - p) - body)) < deg2rad(45.0))
     needed = opponent_kickable(ctx, i) | ball_to_own_goal(fr, pp.ball_decay) | (opp_min + 3 <= jnp.minimum(self_min, mate_min)) | near_goal
@@ -211,4 +231,4 @@ def move_parts(ctx, i, home_world=None, power=None, tackle_prob=TACKLE_PROB_MOVE
     face_ang = wrap_angle(vec_angle(fr.ball_pos - (p + v)) - body)
     face = turn_cmd(ctx, i, face_ang, jnp.abs(face_ang) >= deg2rad(1.0))
     pos_cmd = select(g.ok, g, face)
-    return MoveParts(needed, tackle_ok, needed & tackle_ok, do_icpt, ~g.ok, cmd_tackle(tdir, True), icpt, pos_cmd, face, jnp.asarray(power, p.dtype))
+    return MoveParts(needed, tackle_ok, needed & tackle_ok, do_icpt, ~g.ok, cmd_tackle(tdir, True, foul), icpt, pos_cmd, face, jnp.asarray(power, p.dtype))

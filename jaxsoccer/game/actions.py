@@ -518,7 +518,7 @@ def _scatter(world, P, slots, kind, power, angle):
     full_kind = jnp.zeros((P,), jnp.int32).at[slots].set(kind)
     full_pow = jnp.zeros((P,), world.pos.dtype).at[slots].set(power)
     full_ang = jnp.zeros((P,), world.pos.dtype).at[slots].set(angle)
-    return ph.Commands.make(full_kind, full_pow, full_ang, dtype=world.pos.dtype)
+    return skills.commands_of(full_kind, full_pow, full_ang, dtype=world.pos.dtype)
 
 
 # the behaviours that read and write the agent's queued intention (agent memory columns 4-7)

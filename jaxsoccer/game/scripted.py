@@ -485,7 +485,7 @@ def npc_commands(
         kind, power, angle = put(slots, c, kind, power, angle)
     is_agent = jnp.asarray(np.array(layout.is_agent, bool))
     kind = jnp.where(is_agent, ph.NONE, kind)
-    cmds = ph.Commands.make(kind, power, angle, dtype=dt)
+    cmds = sk.commands_of(kind, power, angle, dtype=dt)
     # memory: recovery-mode flag per player (column 3)
     rec = jax.vmap(lambda i: sk.recovery_mode(ctx, i))(jnp.arange(P))
     mem = jnp.zeros((P, sk.MEMORY_WIDTH), dt).at[:, 3].set(rec.astype(dt))
