@@ -101,11 +101,7 @@ def test_straight_through_surrogates_keep_the_values():
     x = jnp.float32(12.34567)
     assert float(act._r3(x)) == pytest.approx(12.346, abs=1e-6)
     assert float(jax.grad(act._r3)(x)) == 1.0
-
-
-@pytest.mark.slow  # compiles a differentiable env step
-def test_the_env_dash_power_reaches_the_reward_with_a_gradient():
-    # 0 before: the rounding was flat
+    # the env's dash power reaches the reward with a gradient (0 before: the rounding was flat)
     env, p = jaxsoccer.make("skill_go_to_ball", actions="dash", differentiable=True, reward="approach_ball", dash_direction_straight_through=1.0)
     _, st = env.reset(jax.random.PRNGKey(0), p)
 

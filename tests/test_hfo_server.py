@@ -63,7 +63,6 @@ def test_random_high_level_agent_plays_the_trials_then_gets_server_down(tmp_path
     assert all(m == "" for m in log["heard"])  # no teammate agent: nothing heard
 
 
-@pytest.mark.slow  # statistical / end-to-end: compile-bound, kept out of the default run
 def test_two_offense_and_two_defense_agents_share_one_game(tmp_path):
     """Four agent processes (two talking attackers; a hand-coded goalie and defender) in one game:
     one ball for all, messages heard by the teammate one cycle later, trials recorded."""

@@ -66,7 +66,6 @@ def test_dribble_never_shoots_and_queues_its_dashes(one_v_zero):
     assert float(jnp.sum(jnp.abs(s2.npc_memory[0, act.INTENT_COLUMNS]))) == 0.0
 
 
-@pytest.mark.slow  # statistical / end-to-end: compile-bound, kept out of the default run
 def test_dribble_never_kicks_at_shot_speed_over_many_trials():
     env, params = jaxsoccer.make("1v0", actions="any", action_mask=False)
     B, T = 32, 150

@@ -68,7 +68,6 @@ def test_bad_style_names():
         npc.npc_commands(st, PARAMS, lay, ("agent2d", "agent2d", "random"), "agent2d", None)
 
 
-@pytest.mark.slow  # statistical / end-to-end: compile-bound, kept out of the default run
 def test_short_batched_1v1_run_scores_and_captures(game_1v1):
     lay, init_b, step_b = game_1v1
     B, T = 96, 160

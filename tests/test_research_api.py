@@ -107,7 +107,6 @@ def test_spawn_hook_places_every_trial():
         jaxsoccer.make("1v1", spawn="nowhere")
 
 
-@pytest.mark.slow  # statistical / end-to-end: compile-bound, kept out of the default run
 def test_rollout_reports_consistent_episodes():
     env, params = jaxsoccer.make("1v0", frames_per_trial=120)
     E, T = 8, 400  # 8 envs: split over the 2 CPU devices when there are 2
