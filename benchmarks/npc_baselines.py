@@ -273,12 +273,13 @@ def main(argv=None):
     # the scenarios not measured now, the step cost and the notes of the committed file are kept
     path = os.path.join(RESULTS, "npc.json")
     payload = json.load(open(path)) if os.path.exists(path) else {}
+    machine = machine_info()
     scenarios = payload.get("scenarios", {})
     for name, r in res.items():
-        scenarios[name] = dict(r, measured=machine_info()["date"])
+        scenarios[name] = dict(r, measured=machine["date"])
     payload.update(
         benchmark="npc_baselines",
-        machine=machine_info(),
+        machine=machine,
         settings={"physics_noise": True, "spawn": "HFO defaults", "frames_per_trial": 1000, "untouched_time": 100, "styles": "agent2d vs agent2d"},
         scenarios=scenarios,
     )

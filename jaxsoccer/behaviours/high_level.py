@@ -123,7 +123,7 @@ def tackle_or_foul_prob(ctx, i):
     return jnp.where(foul, foul_p, tackle), foul
 
 
-def tackle_v12(ctx, i):
+def tackle_v12(ctx, i, prob=None):
     """(success probability, tackle direction relative to the body in degrees, found) of agent2d's
     ``Bhv_BasicTackle::executeV12`` (spec 4.3): over the absolute directions -180, -170, ..., 170
     the ball velocity after the tackle (its effective power falls from max_tackle_power ahead to
@@ -132,11 +132,12 @@ def tackle_v12(ctx, i):
     sending the ball backwards, or next to an opponent's next position (opponents within 6 m of
     the ball), are skipped; within 20 m of the opponents' goal a direction whose ray crosses the
     goal line within |y| < goal half width - 3 scores 10 more; the fastest wins. ``found`` False
-    when every direction is skipped (no tackle)."""
+    when every direction is skipped (no tackle). ``prob``: :func:`tackle_or_foul_prob`'s
+    probability when the caller has it already."""
     fr, p, v, body = own_state(ctx, i)
     pp = ctx.pp
     dt = p.dtype
-    prob, _ = tackle_or_foul_prob(ctx, i)
+    prob = tackle_or_foul_prob(ctx, i)[0] if prob is None else prob
     b, vb = fr.ball_pos, fr.ball_vel
     a = jnp.asarray(np.deg2rad(TACKLE_DIRS), dt)
     rel = jnp.abs(wrap_angle(a - body))
@@ -211,8 +212,8 @@ def move_parts(ctx, i, home_world=None, power=None, tackle_prob=TACKLE_PROB_MOVE
     fr, p, v, body = own_state(ctx, i)
     pp = ctx.pp
     self_min, mate_min, opp_min = team_reach(ctx, i)
-    prob, tdir, found = tackle_v12(ctx, i)
-    _, foul = tackle_or_foul_prob(ctx, i)
+    prob, foul = tackle_or_foul_prob(ctx, i)
+    _, tdir, found = tackle_v12(ctx, i, prob)
     goal = jnp.asarray([GOAL_X, 0.0], p.dtype)
     near_goal = (self_min >= 5) & (safe_norm(fr.ball_pos - goal) < 10.0) & (jnp.abs(wrap_angle(vec_angle(goal - p) - body)) < deg2rad(45.0))
     needed = opponent_kickable(ctx, i) | ball_to_own_goal(fr, pp.ball_decay) | (opp_min + 3 <= jnp.minimum(self_min, mate_min)) | near_goal
