@@ -48,7 +48,7 @@ from jax.experimental import checkify
 from jaxsoccer import physics as ph
 from jaxsoccer.behaviours import SkillContext
 from jaxsoccer.game import actions as act
-from jaxsoccer.game import defence_decisions, features, hooks, referee, rewards, skill_tasks, spaces
+from jaxsoccer.game import defence_decisions, features, hooks, referee, rewards, shot_gate, skill_tasks, spaces
 from jaxsoccer.game import scripted as npc
 from jaxsoccer.game.params import EnvConfig, EnvParams
 from jaxsoccer.game.state import GOAL, IN_GAME, OUT_OF_TIME, EnvState
@@ -67,6 +67,7 @@ class SoccerEnv:
         self.action_spec = act.make_spec(cfg, self.layout)
         rewards.term_names(cfg.reward)  # validates the reward name
         self.defense_module = defence_decisions.module_hook(cfg.defense_module)  # validates the name
+        self.shot_gate = shot_gate.gate_hook(cfg.shot_gate)  # validates the name
         if cfg.spawn != "hfo" and cfg.spawn not in skill_tasks.SPAWNS and hooks.get("spawn", cfg.spawn) is None:
             custom = hooks.registered("spawn")
             raise ValueError(
@@ -206,6 +207,7 @@ class SoccerEnv:
             ctx=ctx,
             module=self.defense_module,
             decisions=True,
+            gate=self.shot_gate,
         )
         is_agent = jnp.asarray(lay.is_agent)
         cmd = jax.tree.map(lambda a, n: jnp.where(is_agent, a, n), cmd_a, cmd_n)

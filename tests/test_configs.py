@@ -8,8 +8,12 @@ import pytest
 import jaxsoccer
 from jaxsoccer.algos.config import load_config
 
-# study configs (imitation_*: python -m jaxsoccer.imitation) are tested in test_imitation_study.py
-CONFIGS = sorted(c for c in glob.glob(os.path.join(os.path.dirname(__file__), "..", "configs", "*.yaml")) if not os.path.basename(c).startswith("imitation_"))
+# study configs (imitation_*: python -m jaxsoccer.imitation; shot_predictor: python -m jaxsoccer.shot_predictor) are tested with their studies
+CONFIGS = sorted(
+    c
+    for c in glob.glob(os.path.join(os.path.dirname(__file__), "..", "configs", "*.yaml"))
+    if not os.path.basename(c).startswith(("imitation_", "shot_predictor"))
+)
 PAPER = ("dqn_1v0", "ddqn_1v1", "dqn_2v2", "dqn_3v3", "defense_dqn", "defense_dueling_ddqn", "defense_ddpg", "pddpg_1v0", "smoke")
 
 

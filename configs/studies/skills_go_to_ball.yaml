@@ -7,6 +7,8 @@ runs:
   - {name: apg, config: configs/skill_go_to_ball_apg.yaml}
   - {name: ddpg, config: configs/skill_go_to_ball_ddpg.yaml}
   - {name: ddpg_seed003_reward, config: configs/skill_go_to_ball_ddpg_seed003.yaml}
+  - {name: ddpgfd, config: configs/skill_go_to_ball_ddpgfd.yaml}
+  - {name: ddpgfd_seed003_reward, config: configs/skill_go_to_ball_ddpgfd_seed003.yaml}
 scripted: {name: scripted GO_TO_BALL, scenario: skill_go_to_ball, overrides: {actions: high_level}, action: Go_To_Ball}
 eval: {episodes: 1000, max_steps: 330, seed: 2026, fixed_trials: 25}
 fixed_starts:

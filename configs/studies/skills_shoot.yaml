@@ -5,6 +5,7 @@ name: skills_shoot
 runs:
   - {name: apg, config: configs/skill_shoot_apg.yaml}
   - {name: ddpg, config: configs/skill_shoot_ddpg.yaml}
+  - {name: ddpgfd, config: configs/skill_shoot_ddpgfd.yaml}
 scripted: {name: scripted SHOOT, scenario: skill_shoot_to_goal, overrides: {actions: high_level}, action: Shoot}
 eval: {episodes: 1000, max_steps: 100, seed: 2026, fixed_trials: 25}
 fixed_starts:

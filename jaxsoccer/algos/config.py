@@ -27,6 +27,7 @@ from jaxsoccer.algos.config_fields import (  # noqa: F401  (re-exported: the sch
     ACTIVATIONS,
     INITS,
     APGConfig,
+    DemonstrationsConfig,
     EpsilonConfig,
     NetworkConfig,
     NoiseConfig,
@@ -156,6 +157,7 @@ class AlgoConfig:
     network: NetworkConfig = NetworkConfig()
     epsilon: EpsilonConfig = EpsilonConfig()
     success_replay: SuccessReplayConfig = SuccessReplayConfig()
+    demonstrations: DemonstrationsConfig = DemonstrationsConfig()
     pqn: PQNConfig = PQNConfig()
     apg: APGConfig = APGConfig()
     # DDPG
@@ -387,6 +389,15 @@ def _cross_checks(cfg: Config):
         raise ConfigError(f"algo.buffer_size: got {a.buffer_size!r}, allowed: >= train.num_envs ({t.num_envs}), one vectorised step")
     if a.n_step > a.buffer_size:
         raise ConfigError(f"algo.n_step: got {a.n_step!r}, allowed: <= algo.buffer_size ({a.buffer_size})")
+    dm = a.demonstrations
+    if dm.behaviour != "none" and a.name != "ddpg":
+        raise ConfigError(f"algo.demonstrations.behaviour: got {dm.behaviour!r}, allowed: 'none' when algo.name is {a.name!r} (a DDPG option)")
+    if (dm.behaviour != "none") != (dm.env_steps > 0):
+        raise ConfigError(f"algo.demonstrations.env_steps: got {dm.env_steps!r}, allowed: > 0 with a behaviour, 0 without (behaviour: {dm.behaviour!r})")
+    if dm.env_steps > a.buffer_size:
+        raise ConfigError(
+            f"algo.demonstrations.env_steps: got {dm.env_steps!r}, allowed: <= algo.buffer_size ({a.buffer_size}), or the burn-in overwrites itself"
+        )
     if a.advantage_learning > 0 and a.name != "dqn":
         raise ConfigError(f"algo.advantage_learning: got {a.advantage_learning!r}, allowed: 0 when algo.name is {a.name!r} (it is a DQN option)")
     if a.policy_average > 0 and a.name != "dqn":

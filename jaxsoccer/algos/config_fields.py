@@ -1,5 +1,5 @@
 """The field helper, value checks and the sub-sections of a training config's ``algo`` section
-(network, exploration, success replay, PQN, APG); :mod:`jaxsoccer.algos.config` assembles them
+(network, exploration, success replay, demonstrations, PQN, APG); :mod:`jaxsoccer.algos.config` assembles them
 into the whole schema and parses YAML into it."""
 
 from __future__ import annotations
@@ -87,6 +87,21 @@ class SuccessReplayConfig:
     enabled: bool = _f(False)
     prob: float = _f(0.25, _unit, "probability that a sampled transition comes from the success buffer")
     capacity: int = _f(20_000, _at_least(1), "transitions (split evenly over the vectorised envs)")
+
+
+@dataclass(frozen=True)
+class DemonstrationsConfig:
+    """DDPGfD-style demonstrations (seed 003): before learning, ``env_steps`` transitions of one of
+    HFO's own behaviours, converted to the learner's low-level actions, go into a store of their
+    own, kept for the whole run; each sampled transition comes from it with probability ``prob``."""
+
+    behaviour: str = _f(
+        "none",
+        lambda v: None if v in ("none", "go_to_ball", "shoot") else "one of ('none', 'go_to_ball', 'shoot')",
+        "HFO behaviour demonstrated: go_to_ball (HFO's GO_TO_BALL), shoot (the agent2d shot of HFO's SHOOT); none: no burn-in",
+    )
+    env_steps: int = _f(0, _nonneg, "demonstration transitions recorded before learning (not counted in the training budget)")
+    prob: float = _f(0.25, _unit, "probability that a sampled transition is a demonstration")
 
 
 @dataclass(frozen=True)

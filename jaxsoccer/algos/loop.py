@@ -40,7 +40,7 @@ import jax.numpy as jnp
 from flax import struct
 
 from jaxsoccer import registry
-from jaxsoccer.algos import apg, common, networks
+from jaxsoccer.algos import apg, common, demonstrations, networks
 from jaxsoccer.algos import buffer as B
 from jaxsoccer.algos import config as C
 from jaxsoccer.algos import hparams as H
@@ -67,6 +67,7 @@ class RunnerState:
     success: Optional[B.SuccessBuffer]
     key: jax.Array
     env_steps: jax.Array  # () int32 env steps taken (num_envs per vectorised step)
+    demos: Optional[B.ReplayBuffer] = None  # algo.demonstrations' transitions (never overwritten)
 
 
 class Trainer:
@@ -115,6 +116,7 @@ class Trainer:
         self._env_mesh = None  # set on the copy whose env steps are split over devices (_with_env_mesh)
         # scripted players make env steps costly enough for an env-axis split to pay (parallel.py)
         self.scripted_players = getattr(getattr(self.env, "layout", None), "num_players", 0) > self.num_agents
+        demonstrations.check(self)
 
     # -- env introspection ------------------------------------------------------------------------
     def _obs_normaliser(self):
@@ -183,7 +185,7 @@ class Trainer:
         ls = self.learner.init(k_learn, hp)
         buf = None if self.on_policy else B.init(self._example_row((self.streams,)), self.buffer_rows)
         suc = B.success_init(self._example_row((self.E, self.num_agents)), self.success_rows) if self.success_rows else None
-        return RunnerState(
+        runner = RunnerState(
             env_state=env_state,
             stack=common.stack_reset(obs.astype(self.obs_dtype), self.k),
             mask=self._initial_mask(env_state, env_params),
@@ -196,6 +198,7 @@ class Trainer:
             key=k_run,
             env_steps=jnp.int32(0),
         )
+        return demonstrations.burn_in(self, runner, env_params)
 
     # -- one vectorised env step ------------------------------------------------------------------
     def _vstep(self, keys, env_state, action, env_params):
@@ -336,6 +339,7 @@ class Trainer:
         if runner.success is not None:
             sb = B.success_sample(runner.success, keys[1], a.batch_size, self.k, a.n_step, hp.gamma)
             batch = B.mix(keys[2], batch, sb, hp.success_prob, B.success_total(runner.success) > 0)
+        batch = demonstrations.mix(self, runner, keys[-1], batch, hp.gamma)
         new_ls, info = self.learner.update(runner.learner, hp, batch)
         ready = (runner.env_steps >= a.learning_starts) & (runner.buffer.size > 0)
         ls = common.tree_where(ready, new_ls, runner.learner)

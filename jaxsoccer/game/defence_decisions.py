@@ -56,13 +56,4 @@ def defender_features(world, layout, slot):
 
 def module_hook(name: str):
     """The registered defense-module hook ``name`` (None for 'expert'); a clear error otherwise."""
-    if name == "expert":
-        return None
-    fn = hooks.get("defense_module", name)
-    if fn is None:
-        known = hooks.registered("defense_module")
-        raise ValueError(
-            f"unknown defense_module {name!r}; 'expert' or a registered defense-module hook "
-            f"({', '.join(known) if known else 'none registered'}; jaxsoccer.game.hooks.register_defense_module(name, fn) adds one)"
-        )
-    return fn
+    return hooks.resolve("defense_module", name, "expert", "register_defense_module")

@@ -19,13 +19,17 @@ static, hashable, serialisable config) names them as it names the built-in ones.
   own decisions (return them to keep a block). ``module_params`` is ``EnvParams.defense_module_params``
   (a traced pytree, e.g. network weights). Select it with ``EnvConfig.defense_module = name``;
   ``"expert"`` (the default) is the scripted module itself.
+* A **shot-gate hook** ``gate(gate_params, features) -> probability`` (pure, jittable): whether the
+  scripted agent2d attacker takes its planned shot (``jaxsoccer.game.shot_gate``: taken where the
+  probability is >= 0.5). ``gate_params`` is ``EnvParams.shot_gate_params``. Select it with
+  ``EnvConfig.shot_gate = name``; ``"none"`` (the default) is agent2d's own rule.
 """
 
 from __future__ import annotations
 
 from typing import Callable, Dict
 
-_HOOKS: Dict[str, Dict[str, Callable]] = {"reward": {}, "spawn": {}, "defense_module": {}}
+_HOOKS: Dict[str, Dict[str, Callable]] = {"reward": {}, "spawn": {}, "defense_module": {}, "shot_gate": {}}
 SPAWN_KEYS = ("ball_pos", "pos", "ball_vel", "vel", "body")
 
 
@@ -61,6 +65,26 @@ def register_spawn(name: str, fn: Callable, *, overwrite: bool = False) -> str:
 def register_defense_module(name: str, fn: Callable, *, overwrite: bool = False) -> str:
     """Register ``fn(module_params, features, block1, block2) -> (block1, block2)`` as defense module ``name``."""
     return _register("defense_module", name, fn, ("expert",), overwrite)
+
+
+def register_shot_gate(name: str, fn: Callable, *, overwrite: bool = False) -> str:
+    """Register ``fn(gate_params, features) -> probability`` as shot gate ``name``."""
+    return _register("shot_gate", name, fn, ("none",), overwrite)
+
+
+def resolve(kind: str, name: str, builtin: str, register_with: str):
+    """The registered ``kind`` hook ``name``; None for the built-in ``builtin``; otherwise a
+    ValueError naming the allowed names and ``register_with`` (the function that adds one)."""
+    if name == builtin:
+        return None
+    fn = _HOOKS[kind].get(name)
+    if fn is None:
+        known = registered(kind)
+        raise ValueError(
+            f"unknown {kind} {name!r}; {builtin!r} or a registered {kind.replace('_', '-')} hook "
+            f"({', '.join(known) if known else 'none registered'}; jaxsoccer.game.hooks.{register_with}(name, fn) adds one)"
+        )
+    return fn
 
 
 def get(kind: str, name: str):

@@ -91,6 +91,9 @@ class EnvConfig:
     # the scripted agent2d field defenders' off-ball decisions: 'expert' (their own) or a
     # defense-module hook registered by name (game.hooks; its weights in EnvParams.defense_module_params)
     defense_module: str = "expert"
+    # the scripted agent2d attacker's shot gate: 'none' (agent2d's rule) or a shot-gate hook
+    # registered by name (game.shot_gate; its parameters in EnvParams.shot_gate_params)
+    shot_gate: str = "none"
 
     def __post_init__(self):
         for fld in dataclasses.fields(self):
@@ -229,6 +232,7 @@ class EnvParams:
     ball_y_max: float = 0.8
     ball_speed_max: float = 0.0  # skill spawns: the ball's initial speed is uniform in [0, this] m/cycle
     defense_module_params: Any = None  # the traced parameters of EnvConfig.defense_module (a pytree)
+    shot_gate_params: Any = None  # the traced parameters of EnvConfig.shot_gate (a pytree)
 
     def __post_init__(self):
         vals = [self.frames_per_trial, self.untouched_time, self.offense_on_ball, self.ball_x_min, self.ball_x_max, self.ball_y_min, self.ball_y_max]

@@ -51,6 +51,7 @@ from jaxsoccer import behaviours as sk
 from jaxsoccer import physics as ph
 from jaxsoccer.behaviours import defence_module as dm
 from jaxsoccer.behaviours.goalkeeper import goalie
+from jaxsoccer.game import shot_gate
 from jaxsoccer.game.defence_decisions import defender_features
 from jaxsoccer.sim import field
 from jaxsoccer.sim import geometry as geo
@@ -165,13 +166,19 @@ def agent2d_onball(ctx, i, side=1):
     return _agent2d_onball(ctx, i, side)[:2]
 
 
-def _agent2d_onball(ctx, i, side=1):
+def _agent2d_onball(ctx, i, side=1, gate=None):
     """(command, intent, shoots, said): :func:`agent2d_onball`, whether it takes a safe shot, and
     the pass message of a chain pass (receiver slot or -1, receive point x, y world; agent2d's
-    ``Bhv_PassKickFindReceiver::doSayPass``; said with the pass's first kick)."""
+    ``Bhv_PassKickFindReceiver::doSayPass``; said with the pass's first kick). ``gate``: a
+    shot-gate hook (``game.shot_gate``) with ``ctx.params.shot_gate_params``: the planned shot is
+    taken only where it rates it >= 0.5."""
     fr = ctx.frame(i)
     plan = sk.shot_plan(ctx, i, side)
     shoot_now = plan.found & (plan.dist <= sk.NPC_SHOOT_DIST)
+    if gate is not None and ctx.goalie_slot >= 0:
+        g = ctx.goalie_slot
+        feats = shot_gate.shot_features(fr.pos[i], fr.body[i], fr.pos[g], fr.ball_pos, plan.target)
+        shoot_now = shoot_now & (gate(ctx.params.shot_gate_params, feats) >= shot_gate.THRESHOLD)
     hard = sk.opponent_kickable(ctx, i)
     hard_cmd = sk.hard_kick_at_goal(ctx, i)
     ps = sk.pass_candidates(ctx, i, side)
@@ -354,7 +361,18 @@ def onball_slot(ctx):
 
 
 def npc_commands(
-    state, params, layout, offense_style="agent2d", defense_style="agent2d", key=None, *, dense: bool = False, ctx=None, module=None, decisions: bool = False
+    state,
+    params,
+    layout,
+    offense_style="agent2d",
+    defense_style="agent2d",
+    key=None,
+    *,
+    dense: bool = False,
+    ctx=None,
+    module=None,
+    decisions: bool = False,
+    gate=None,
 ):
     """Body commands of every scripted player for one cycle (see the module docstring).
 
@@ -366,7 +384,8 @@ def npc_commands(
     a defense-module hook (``game.hooks``) deciding for the agent2d field defenders, with
     ``params.defense_module_params``. ``decisions=True`` also returns the (P, 2) int32 block-1 /
     block-2 decisions of the expert module in every agent2d field defender's row (-1 elsewhere and
-    where the module did not run).
+    where the module did not run). ``gate``: a shot-gate hook (``game.shot_gate``) for the agent2d
+    attacker's planned shots, with ``params.shot_gate_params``.
     """
 
     world = state.world
@@ -416,7 +435,7 @@ def npc_commands(
             no_shot = jnp.asarray(False)
             silent = jnp.asarray([-1.0, 0.0, 0.0], dt)
             by_style = {
-                "agent2d": lambda: _agent2d_onball(c, i_s, 1),
+                "agent2d": lambda: _agent2d_onball(c, i_s, 1, gate),
                 "handcoded": lambda: handcoded_onball(c, i_s, 1) + (no_shot, silent),
                 "random": lambda: random_onball(c, i_s, uu[i_s], 1) + (no_shot, silent),
             }

@@ -1,0 +1,5 @@
+import sys
+
+from jaxsoccer.shot_predictor.study import main
+
+sys.exit(main())
