@@ -394,10 +394,6 @@ def _cross_checks(cfg: Config):
         raise ConfigError(f"algo.demonstrations.behaviour: got {dm.behaviour!r}, allowed: 'none' when algo.name is {a.name!r} (a DDPG option)")
     if (dm.behaviour != "none") != (dm.env_steps > 0):
         raise ConfigError(f"algo.demonstrations.env_steps: got {dm.env_steps!r}, allowed: > 0 with a behaviour, 0 without (behaviour: {dm.behaviour!r})")
-    if dm.env_steps > a.buffer_size:
-        raise ConfigError(
-            f"algo.demonstrations.env_steps: got {dm.env_steps!r}, allowed: <= algo.buffer_size ({a.buffer_size}), or the burn-in overwrites itself"
-        )
     if a.advantage_learning > 0 and a.name != "dqn":
         raise ConfigError(f"algo.advantage_learning: got {a.advantage_learning!r}, allowed: 0 when algo.name is {a.name!r} (it is a DQN option)")
     if a.policy_average > 0 and a.name != "dqn":
