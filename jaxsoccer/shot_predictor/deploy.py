@@ -76,6 +76,7 @@ def play(trials: int, goalie_speed: float = 1.0, gate: Optional[str] = None, gat
     if gate is not None:
         params = params.replace(shot_gate_params=gate_params)
     none = jnp.zeros((0,), jnp.int32)
+    num_envs = max(1, min(int(num_envs), int(trials)))  # never more games than trials asked for
     per = int(math.ceil(trials / num_envs))
 
     def one(st, key):

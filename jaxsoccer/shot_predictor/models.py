@@ -84,7 +84,8 @@ def fit_net(key, x, y, train_mask, val_mask, epochs: int = 30, batch: int = 256,
     opt = optax.adam(lr)
     wv = val_mask.astype(x.dtype)
     n = x.shape[0] if n_train is None else int(n_train)
-    steps = max(n // batch, 1)
+    batch = max(1, min(int(batch), n))  # fewer training rows than a batch: one full batch per epoch
+    steps = n // batch
 
     def loss_fn(p, s, xb, yb):
         logits, upd = net.apply({"params": p, "batch_stats": s}, xb, train=True, mutable=["batch_stats"])
