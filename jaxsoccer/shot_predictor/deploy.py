@@ -24,7 +24,7 @@ from scipy import stats
 from jaxsoccer import registry
 from jaxsoccer.game import hooks
 from jaxsoccer.game.state import CAPTURED_BY_DEFENSE, GOAL, IN_GAME, OUT_OF_BOUNDS, OUT_OF_TIME
-from jaxsoccer.shot_predictor.models import fit_logistic, fit_net, net_prob, standardise
+from jaxsoccer.shot_predictor.models import fit_logistic, fit_net, net_prob
 from jaxsoccer.shot_predictor.record import goalie_speed_params
 from jaxsoccer.util.stats import wilson_interval
 
@@ -40,12 +40,12 @@ def _logistic_gate(gp, f):
     return jax.nn.sigmoid(((f - gp["mu"]) / gp["sd"]) @ gp["coef"] + gp["intercept"])
 
 
+GATES = {"network": _network_gate, "logistic": _logistic_gate}
+
+
 def register_gates():
     """Register the ``shot_predictor.network`` / ``.logistic`` shot-gate hooks; returns their names."""
-    out = {}
-    for m, fn in (("network", _network_gate), ("logistic", _logistic_gate)):
-        out[m] = hooks.register_shot_gate(f"shot_predictor.{m}", fn, overwrite=True)
-    return out
+    return {m: hooks.register_shot_gate(f"shot_predictor.{m}", fn, overwrite=True) for m, fn in GATES.items()}
 
 
 def fit_gate(model: str, x, y, seed: int = 0, epochs: int = 30, batch: int = 256, lr: float = 0.003, C: float = 1.0):
@@ -56,7 +56,7 @@ def fit_gate(model: str, x, y, seed: int = 0, epochs: int = 30, batch: int = 256
     y = jnp.asarray(y, jnp.float32)
     mu, sd = x.mean(0), x.std(0)
     sd = jnp.where(sd > 1e-8, sd, 1.0)
-    xs = standardise(x, jnp.ones(x.shape[0], bool))
+    xs = (x - mu) / sd
     if model == "logistic":
         lr_m = fit_logistic(xs, y, jnp.ones(x.shape[0], bool), C)
         return {"mu": mu, "sd": sd, "coef": lr_m.coef, "intercept": lr_m.intercept}

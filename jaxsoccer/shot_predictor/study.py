@@ -189,7 +189,7 @@ def run(cfg: Dict, out: str, results: str = None, log=lambda s: print(s, file=sy
         speed, trials, seed = float(d.get("goalie_speed", 1.0)), int(d.get("trials", 2000)), int(d.get("seed", 0))
         x, y = data[d["train_on"]]["x"], data[d["train_on"]]["y"]
         gp = deploy.fit_gate(d["model"], x, y, seed)
-        gate_fn = deploy._network_gate if d["model"] == "network" else deploy._logistic_gate
+        gate_fn = deploy.GATES[d["model"]]
         rated = np.asarray(jax.vmap(lambda f: gate_fn(gp, f))(jnp.asarray(x)))
         if (speed, trials, seed) not in baselines:
             log(f"deploy: the ungated attacker, goalie speed {speed:g}, {trials} trials")
