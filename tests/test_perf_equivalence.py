@@ -140,3 +140,45 @@ def test_collision_loop_under_vmap_runs_only_colliding_worlds_with_unchanged_res
         for a, s in zip(sparse, singles[k]):
             np.testing.assert_allclose(a[b], s, rtol=0, atol=1e-6)
     np.testing.assert_array_equal(sparse[0][~hits], pos[~hits])  # free worlds untouched
+
+
+def test_sparse_cond_under_vmap_equals_the_dense_cond_for_every_leaf_shape_and_dtype():
+    """sparse_cond's gather / scatter of each leaf (scalars, rows, matrices; float, int, bool) in
+    chunks smaller than the batch, nested under an outer vmap: the same values as lax.cond."""
+    from jaxsoccer.sim.sparse import sparse_cond
+
+    rng = np.random.default_rng(3)
+    S, B = 2, 150  # 150 = 2 chunks of 64 and a part
+    pred = rng.uniform(size=(S, B)) < 0.4
+    x = {
+        "s": rng.normal(size=(S, B)).astype(np.float32),
+        "m": rng.normal(size=(S, B, 3, 2)).astype(np.float32),
+        "i": rng.integers(-5, 5, size=(S, B, 4)).astype(np.int32),
+        "b": rng.uniform(size=(S, B, 2)) < 0.5,
+    }
+    fn = lambda v: {"s": v["s"] * 2.0 + jnp.sum(v["m"]), "m": v["m"][::-1] + v["i"][None, :2], "i": v["i"] * 3, "b": ~v["b"]}
+    default = lambda v: {"s": v["s"], "m": jnp.zeros_like(v["m"]), "i": v["i"], "b": v["b"]}
+
+    def run(dense):
+        one = lambda p, v: sparse_cond(p, fn, default, v, chunk=64, dense=dense)
+        return jax.device_get(jax.jit(jax.vmap(jax.vmap(one)))(pred, x))
+
+    got, want = run(False), run(True)
+    for k in x:
+        np.testing.assert_array_equal(got[k], want[k])
+
+
+def test_a_players_frame_is_the_same_for_a_static_and_a_traced_slot():
+    """SkillContext.frame picks the team's view at trace time for a static slot and selects it for
+    a traced one: both give the same arrays for every player of both teams."""
+    import jaxsoccer
+
+    env, params = jaxsoccer.make("2v2")
+    _, st = env.reset(jax.random.PRNGKey(4), params)
+    ctx = skills.SkillContext.create(st.world, params, env.layout, st.npc_memory)
+    traced = jax.jit(lambda c, i: c.frame(i))
+    for i in range(env.layout.num_players):
+        a, b = jax.device_get(ctx.frame(i)), jax.device_get(traced(ctx, jnp.asarray(i)))
+        for u, v in zip(jax.tree.leaves(a), jax.tree.leaves(b)):
+            np.testing.assert_array_equal(u, v)
+    assert float(ctx.frame(env.layout.defense_slots[0]).sign) == -1.0

@@ -206,9 +206,13 @@ class SkillContext:
         return self.params.physics if hasattr(self.params, "physics") else self.params
 
     def frame(self, i) -> Frame:
-        """Own-frame view of player ``i``'s team."""
-        t = (self.side[i] < 0).astype(jnp.int32)
-        return jax.tree_util.tree_map(lambda a: a[t], self.views)
+        """Own-frame view of player ``i``'s team. A static slot ``i`` picks the view at trace time
+        (a static slice; most callers pass one), a traced one selects between the two views."""
+        if isinstance(i, (int, np.integer)) and self.offense_slots + self.defense_slots:
+            t = 0 if int(i) in self.offense_slots else 1
+            return jax.tree_util.tree_map(lambda a: a[t], self.views)
+        d = self.side[i] < 0
+        return jax.tree_util.tree_map(lambda a: jnp.where(d, a[1], a[0]), self.views)
 
 
 def ball_path(ball_pos, ball_vel, n, decay):

@@ -31,6 +31,20 @@ def _bcast(a, batched, B):
     return a if batched else jnp.broadcast_to(a, (B,) + jnp.shape(a))
 
 
+def _take_rows(a, rows):
+    """``a[rows[:, 0]]`` for in-bounds, non-negative (K, 1) ``rows``: one gather (jnp indexing
+    would add a negative-index fix-up per array, which costs trace time over the many leaves)."""
+    dims = jax.lax.GatherDimensionNumbers(offset_dims=tuple(range(1, a.ndim)), collapsed_slice_dims=(0,), start_index_map=(0,))
+    return jax.lax.gather(a, rows, dims, (1,) + a.shape[1:], mode=jax.lax.GatherScatterMode.PROMISE_IN_BOUNDS)
+
+
+def _put_rows(o, rows, y):
+    """``o.at[rows[:, 0]].set(y, mode="drop")`` for non-negative (K, 1) ``rows`` (out-of-range
+    rows are dropped)."""
+    dims = jax.lax.ScatterDimensionNumbers(update_window_dims=tuple(range(1, o.ndim)), inserted_window_dims=(0,), scatter_dims_to_operand_dims=(0,))
+    return jax.lax.scatter(o, rows, y.astype(o.dtype), dims, mode=jax.lax.GatherScatterMode.FILL_OR_DROP)
+
+
 def sparse_cond(pred, fn, default_fn, x, *, chunk: int = None, dense: bool = False):
     """``fn(x) if pred else default_fn(x)``, computing ``fn`` only where ``pred`` under ``vmap``.
 
@@ -64,9 +78,10 @@ def sparse_cond(pred, fn, default_fn, x, *, chunk: int = None, dense: bool = Fal
         def body(c):
             j, out = c
             sl = jax.lax.dynamic_slice(idx, (j * K,), (K,))
-            xs = jax.tree.map(lambda a: a[jnp.minimum(sl, B - 1)], x)
+            rows = jnp.minimum(sl, B - 1)[:, None]  # in bounds; the padding B is dropped on the way back
+            xs = jax.tree.map(lambda a: _take_rows(a, rows), x)
             ys = jax.vmap(fn)(xs)
-            out = jax.tree.map(lambda o, y: o.at[sl].set(y, mode="drop"), out, ys)
+            out = jax.tree.map(lambda o, y: _put_rows(o, sl[:, None], y), out, ys)
             return j + 1, out
 
         _, out = jax.lax.while_loop(cond, body, (jnp.asarray(0, jnp.int32), out))
