@@ -55,6 +55,9 @@ def sparse_cond(pred, fn, default_fn, x, *, chunk: int = None, dense: bool = Fal
     chunk = DEFAULT_CHUNK if chunk is None else chunk
     if dense:
         return jax.lax.cond(pred, fn, default_fn, x)
+    # custom_vmap traces the unbatched primal and the batching rule apart; one jitted ``fn``
+    # serves both, so the branch's Python runs once per trace (its jaxpr is cached by shapes)
+    fn = jax.jit(fn, inline=True)
 
     @custom_vmap
     def f(pred, x):
