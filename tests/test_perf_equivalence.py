@@ -143,8 +143,9 @@ def test_collision_loop_under_vmap_runs_only_colliding_worlds_with_unchanged_res
 
 
 def test_sparse_cond_under_vmap_equals_the_dense_cond_for_every_leaf_shape_and_dtype():
-    """sparse_cond's gather / scatter of each leaf (scalars, rows, matrices; float, int, bool) in
-    chunks smaller than the batch, nested under an outer vmap: the same values as lax.cond."""
+    """sparse_cond's gather / scatter of each leaf (scalars, rows, matrices; float, int, bool; an
+    unbatched leaf passed whole) in chunks smaller than the batch, nested under an outer vmap: the
+    same values as lax.cond."""
     from jaxsoccer.sim.sparse import sparse_cond
 
     rng = np.random.default_rng(3)
@@ -156,11 +157,12 @@ def test_sparse_cond_under_vmap_equals_the_dense_cond_for_every_leaf_shape_and_d
         "i": rng.integers(-5, 5, size=(S, B, 4)).astype(np.int32),
         "b": rng.uniform(size=(S, B, 2)) < 0.5,
     }
-    fn = lambda v: {"s": v["s"] * 2.0 + jnp.sum(v["m"]), "m": v["m"][::-1] + v["i"][None, :2], "i": v["i"] * 3, "b": ~v["b"]}
-    default = lambda v: {"s": v["s"], "m": jnp.zeros_like(v["m"]), "i": v["i"], "b": v["b"]}
+    c = rng.normal(size=(3, 2)).astype(np.float32)  # an unbatched leaf (as the env's parameters are)
+    fn = lambda v: {"s": v["s"] * 2.0 + jnp.sum(v["m"]), "m": v["m"][::-1] + v["i"][None, :2] * v["c"], "i": v["i"] * 3, "b": ~v["b"]}
+    default = lambda v: {"s": v["s"], "m": jnp.zeros_like(v["m"]) + v["c"], "i": v["i"], "b": v["b"]}
 
     def run(dense):
-        one = lambda p, v: sparse_cond(p, fn, default, v, chunk=64, dense=dense)
+        one = lambda p, v: sparse_cond(p, fn, default, dict(v, c=jnp.asarray(c)), chunk=64, dense=dense)
         return jax.device_get(jax.jit(jax.vmap(jax.vmap(one)))(pred, x))
 
     got, want = run(False), run(True)
