@@ -187,7 +187,7 @@ class SoccerEnv:
         k_npc, k_act, k_phys = jax.random.split(key, 3)
         lay = self.layout
         # the skill context (intercept table, team frames) once per cycle, for agents and NPCs
-        ctx = SkillContext.create(state.world, params, lay, state.npc_memory)
+        ctx = SkillContext.create(state.world, params, lay, state.npc_memory, dense=self.cfg.differentiable)
         cmd_a, ok, intents, said = act.agent_commands(self.action_spec, state, action, params, lay, k_act, dense=self.cfg.differentiable, ctx=ctx)
         if self.num_agents:  # a malformed action: no command this cycle (see actions.sanitise)
             dropped = jnp.zeros((lay.num_players,), bool).at[jnp.asarray(lay.agent_slots)].set(invalid)

@@ -184,3 +184,40 @@ def test_a_players_frame_is_the_same_for_a_static_and_a_traced_slot():
         for u, v in zip(jax.tree.leaves(a), jax.tree.leaves(b)):
             np.testing.assert_array_equal(u, v)
     assert float(ctx.frame(env.layout.defense_slots[0]).sign) == -1.0
+
+
+def test_smart_kick_skips_the_three_kick_stage_only_where_it_cannot_win(monkeypatch):
+    """smart_kick runs its (35 x 35) three-kick stage only where no shorter sequence scores 800
+    (sparse_cond); the result must equal the dense form (every stage everywhere) on kickable balls
+    around the player, at speeds where one, two and three kicks each win somewhere; so must the
+    dense (lax.cond) form."""
+    import jaxsoccer
+    from jaxsoccer.behaviours import kicking
+
+    env, params = jaxsoccer.make("1v1")
+    _, st = env.reset(jax.random.PRNGKey(5), params)
+    i = env.layout.agent_slots[0]
+    rng = np.random.default_rng(11)
+    G = 256
+    ang = rng.uniform(-np.pi, np.pi, G)
+    rad = rng.uniform(0.4, 0.95, G)
+    ball = np.asarray(st.world.pos[i])[None] + np.stack([rad * np.cos(ang), rad * np.sin(ang)], 1)
+    bvel = rng.normal(0.0, 0.3, (G, 2))
+    target = np.stack([np.full(G, 52.5), rng.uniform(-7.0, 7.0, G)], 1)
+    speed = rng.uniform(1.0, 3.0, G)
+    worlds = jax.vmap(lambda b, v: st.world.replace(ball_pos=b.astype(jnp.float32), ball_vel=v.astype(jnp.float32)))(ball, bvel)
+
+    def kick(w, tgt, s, dense, max_kicks):
+        ctx = skills.SkillContext.create(w, params, env.layout, st.npc_memory, dense=dense)
+        return skills.smart_kick(ctx, i, tgt.astype(jnp.float32), s.astype(jnp.float32), 0.8 * s.astype(jnp.float32), max_kicks)
+
+    run = lambda dense, k: jax.device_get(jax.jit(jax.vmap(lambda w, t, s: kick(w, t, s, dense, k)))(worlds, target, speed))
+    sparse, dense, two, one = run(False, 3), run(True, 3), run(False, 2), run(False, 1)
+    monkeypatch.setattr(kicking, "sparse_cond", lambda pred, fn, default_fn, x, **kw: fn(x))  # the stage everywhere
+    full = run(False, 3)
+    for a, b, c in zip(jax.tree.leaves(sparse), jax.tree.leaves(dense), jax.tree.leaves(full)):
+        np.testing.assert_array_equal(a, c)
+        np.testing.assert_array_equal(b, c)
+    differs = lambda x, y: np.any([np.asarray(u) != np.asarray(v) for u, v in zip(jax.tree.leaves(x), jax.tree.leaves(y))], 0)
+    three_won, two_won = differs(sparse, two), differs(two, one)
+    assert three_won.any() and (~three_won).any() and two_won.any()

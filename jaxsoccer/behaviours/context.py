@@ -190,12 +190,14 @@ class SkillContext:
     offense_slots: Tuple[int, ...] = struct.field(pytree_node=False, default=())
     defense_slots: Tuple[int, ...] = struct.field(pytree_node=False, default=())
     goalie_slot: int = struct.field(pytree_node=False, default=-1)
+    dense: bool = struct.field(pytree_node=False, default=False)  # planners' inner branches as lax.cond (differentiable mode)
 
     @classmethod
-    def create(cls, world: ph.World, params, layout, memory=None) -> "SkillContext":
+    def create(cls, world: ph.World, params, layout, memory=None, dense: bool = False) -> "SkillContext":
         """Build the context for ``world`` (global frame) with EnvParams ``params`` and the static
-        ``layout`` (params.Layout). Computes both team frames and the intercept table."""
-        return make_context(world, params, layout, memory)
+        ``layout`` (params.Layout). Computes both team frames and the intercept table. ``dense``
+        (EnvConfig.differentiable): the planners' inner conditionals stay plain ``lax.cond``."""
+        return make_context(world, params, layout, memory, dense)
 
     @property
     def num_players(self) -> int:
@@ -222,7 +224,7 @@ def ball_path(ball_pos, ball_vel, n, decay):
     return ball_pos + ball_vel * f[..., None]
 
 
-def make_context(world: ph.World, params, layout, memory=None) -> SkillContext:
+def make_context(world: ph.World, params, layout, memory=None, dense: bool = False) -> SkillContext:
     pp = params.physics if hasattr(params, "physics") else params
     side, unum, goalie, is_agent = layout.arrays()
     P = world.num_players
@@ -280,6 +282,7 @@ def make_context(world: ph.World, params, layout, memory=None) -> SkillContext:
         offense_slots=tuple(layout.offense_slots),
         defense_slots=tuple(layout.defense_slots),
         goalie_slot=int(layout.goalie_slot),
+        dense=bool(dense),
     )
 
 

@@ -7,6 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from jaxsoccer.behaviours.context import cmd_kick, cmd_none, first_of, own_state, team_sets
+from jaxsoccer.sim.sparse import sparse_cond
 from jaxsoccer.sim.vecmath import norm_xy, polar, rad2deg, safe_norm, safe_unit, unit_xy, vec_angle, wrap_angle
 
 
@@ -82,6 +83,43 @@ def _clear_of_body(a, b, centre, radius):
     return safe_norm(a + ab * t[..., None] - centre) >= radius
 
 
+def _release(vx, vy, ax, ay, rate, amax, tx, ty, speed, smax):
+    """(reachable speed, release power) of smart_kick's final kick from (ax, ay) towards (tx, ty)
+    with the ball moving at (vx, vy); x / y apart, so that the (S, S) arrays have no minor axis of 2."""
+    ux, uy = unit_xy(tx - ax, ty - ay)
+    vu = vx * ux + vy * uy
+    disc = amax**2 - (vx * vx + vy * vy) + vu**2
+    s = jnp.where(disc >= 0, jnp.clip(vu + jnp.sqrt(jnp.maximum(disc, 0.0)), 0.0, smax), 0.0)
+    r = jnp.minimum(speed, s)
+    power = norm_xy(r * ux - vx, r * uy - vy) / jnp.maximum(rate, 1e-6)
+    return s, power
+
+
+def _score(s, power, n_kicks, threat, speed, speed_thr):
+    """Spec 4.1's score of a kick sequence of ``n_kicks`` (static) releasing at speed ``s``."""
+    short = jnp.maximum(speed - s, 0.0)
+    miss = jnp.where((n_kicks == 1) & (s >= speed_thr), 50.0, 10000.0 + 100000.0 * short)
+    out = 1000.0 - jnp.where(s < speed, miss, 0.0) - 0.5 * power - threat
+    if n_kicks > 1:
+        out = out - (50.0 if n_kicks == 2 else 200.0) - jnp.where(power > 94.0, 75.0, jnp.where(power > 90.0, 25.0, 0.0))
+    return out
+
+
+def _three_kicks(x):
+    """(release speeds, scores), both (S, S), of the three-kick sequences through states j then k."""
+    c1x, c1y, c2x, c2y, w1, ok1, rate_s, amax_s, th1, th2, mid, body_r, bd, smax, tx, ty, speed, speed_thr = x
+    w2x, w2y = c2x[None, :] - c1x[:, None], c2y[None, :] - c1y[:, None]
+    a2x, a2y = w2x - (w1[:, 0] * bd)[:, None], w2y - (w1[:, 1] * bd)[:, None]
+    ok2 = (
+        ok1[:, None]
+        & (norm_xy(a2x, a2y) <= amax_s[:, None])
+        & (norm_xy(w2x, w2y) <= smax)
+        & _clear_xy(c1x[:, None], c1y[:, None], c2x[None, :], c2y[None, :], mid[0], mid[1], body_r)
+    )
+    s_3, pw_3 = _release(w2x * bd, w2y * bd, c2x[None, :], c2y[None, :], rate_s[None, :], amax_s[None, :], tx, ty, speed, smax)
+    return s_3, jnp.where(ok2, _score(s_3, pw_3, 3, th1[:, None] + th2[None, :], speed, speed_thr), -jnp.inf)
+
+
 def smart_kick(ctx, i, target_world, speed, speed_thr, max_kicks=3):
     """Spec 4.1 smart_kick (see :func:`smart_kick_info`)."""
     return smart_kick_info(ctx, i, target_world, speed, speed_thr, max_kicks)[0]
@@ -125,17 +163,7 @@ def smart_kick_info(ctx, i, target_world, speed, speed_thr, max_kicks=3):
     body_r = ctx.psize[i] + pp.ball_size
 
     tx, ty = tgt[0], tgt[1]
-
-    def release(vx, vy, ax, ay, rate, amax):
-        """(reachable speed, release power) of the final kick from (ax, ay) with the ball moving
-        at (vx, vy); x / y apart, so that the (S, S) arrays have no minor axis of 2."""
-        ux, uy = unit_xy(tx - ax, ty - ay)
-        vu = vx * ux + vy * uy
-        disc = amax**2 - (vx * vx + vy * vy) + vu**2
-        s = jnp.where(disc >= 0, jnp.clip(vu + jnp.sqrt(jnp.maximum(disc, 0.0)), 0.0, smax), 0.0)
-        r = jnp.minimum(speed, s)
-        power = norm_xy(r * ux - vx, r * uy - vy) / jnp.maximum(rate, 1e-6)
-        return s, power
+    release = lambda vx, vy, ax, ay, rate, amax: _release(vx, vy, ax, ay, rate, amax, tx, ty, speed, smax)
 
     # one kick
     s_1, pw_1 = release(vb[0], vb[1], b[0], b[1], rate0, amax0)
@@ -147,14 +175,7 @@ def smart_kick_info(ctx, i, target_world, speed, speed_thr, max_kicks=3):
     neg = lambda shape: jnp.full(shape, -jnp.inf, dt)
     S = N_STATES
 
-    def score(s, power, n_kicks, threat):
-        short = jnp.maximum(speed - s, 0.0)
-        miss = jnp.where((n_kicks == 1) & (s >= speed_thr), 50.0, 10000.0 + 100000.0 * short)
-        out = 1000.0 - jnp.where(s < speed, miss, 0.0) - 0.5 * power - threat
-        if n_kicks > 1:
-            out = out - (50.0 if n_kicks == 2 else 200.0) - jnp.where(power > 94.0, 75.0, jnp.where(power > 90.0, 25.0, 0.0))
-        return out
-
+    score = lambda s, power, n_kicks, threat: _score(s, power, n_kicks, threat, speed, speed_thr)
     sc1 = score(s_1, pw_1, 1, 0.0)
     s_2, s_3 = jnp.zeros((S,), dt), jnp.zeros((S, S), dt)
     sc2, sc3 = neg((S,)), neg((S, S))
@@ -165,19 +186,34 @@ def smart_kick_info(ctx, i, target_world, speed, speed_thr, max_kicks=3):
         th1 = _opponent_penalty(ctx, i, c1, 1.0)
         sc2 = jnp.where(ok1 & (max_kicks >= 2), score(s_2, pw_2, 2, th1), -jnp.inf)
     if static_max >= 3:
-        # three kicks: to state j, then state k, release from k ((S, S) arrays, x / y apart)
-        w2x, w2y = c2x[None, :] - c1x[:, None], c2y[None, :] - c1y[:, None]
-        a2x, a2y = w2x - (w1[:, 0] * bd)[:, None], w2y - (w1[:, 1] * bd)[:, None]
-        mid = 0.5 * (p1 + p2)
-        ok2 = (
-            ok1[:, None]
-            & (norm_xy(a2x, a2y) <= amax_s[:, None])
-            & (norm_xy(w2x, w2y) <= smax)
-            & _clear_xy(c1x[:, None], c1y[:, None], c2x[None, :], c2y[None, :], mid[0], mid[1], body_r)
-        )
-        s_3, pw_3 = release(w2x * bd, w2y * bd, c2x[None, :], c2y[None, :], rate_s[None, :], amax_s[None, :])
+        # three kicks: to state j, then state k, release from k ((S, S) arrays, x / y apart). A
+        # three-kick sequence scores at most 1000 - 200 = 800 (every other term is a penalty), and
+        # the argmax below prefers shorter sequences on ties, so the (S, S) stage can change the
+        # choice only where no shorter sequence scores 800 or more: it runs there alone (exact).
         th2 = _opponent_penalty(ctx, i, c2, 2.0)
-        sc3 = jnp.where(ok2 & (max_kicks >= 3), score(s_3, pw_3, 3, th1[:, None] + th2[None, :]), -jnp.inf)
+        x3 = (
+            c1x,
+            c1y,
+            c2x,
+            c2y,
+            w1,
+            ok1,
+            rate_s,
+            amax_s,
+            th1,
+            th2,
+            0.5 * (p1 + p2),
+            body_r,
+            jnp.asarray(bd, dt),
+            smax,
+            tx,
+            ty,
+            speed,
+            jnp.asarray(speed_thr, dt),
+        )
+        need3 = (jnp.maximum(sc1, jnp.max(sc2)) < 800.0) & (max_kicks >= 3)
+        none3 = lambda x: (jnp.zeros((N_STATES, N_STATES), x[0].dtype), jnp.full((N_STATES, N_STATES), -jnp.inf, x[0].dtype))
+        s_3, sc3 = sparse_cond(need3, _three_kicks, none3, x3, chunk=8, dense=ctx.dense)  # small chunks: it runs inside the planners' own chunks of 64
     k2, k3 = jnp.argmax(sc2), jnp.argmax(sc3.reshape(-1))
     best = jnp.argmax(jnp.stack([sc1, sc2[k2], sc3.reshape(-1)[k3]]))
     j3 = k3 // N_STATES

@@ -391,7 +391,7 @@ def agent_commands(spec: ActionSpec, state, action, params, layout, key, *, dens
         q = jnp.zeros((A, 6), world.pos.dtype).at[:, 4].set(100.0 * a[:, 0]).at[:, 5].set(180.0 * a[:, 1])
         kind, power, angle, ok = jax.vmap(lambda i, q: low_level_command(world, params, i, jnp.int32(3), q))(slots, q)
         return _scatter(world, P, slots, kind, power, angle), ok, no_intents, silent
-    ctx = skills.SkillContext.create(world, params, layout, state.npc_memory) if ctx is None else ctx
+    ctx = skills.SkillContext.create(world, params, layout, state.npc_memory, dense=dense) if ctx is None else ctx
     if spec.mode == "any":
         return _any_commands(spec, world, params, layout, ctx, slots, action, dense)
     if spec.mode == "high_level":

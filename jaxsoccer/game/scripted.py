@@ -391,7 +391,7 @@ def npc_commands(
     world = state.world
     dt = world.pos.dtype
     P = layout.num_players
-    ctx = sk.SkillContext.create(world, params, layout, state.npc_memory) if ctx is None else ctx
+    ctx = sk.SkillContext.create(world, params, layout, state.npc_memory, dense=dense) if ctx is None else ctx
     off_npc = [s for s in layout.offense_slots if not layout.is_agent[s]]
     def_npc = [s for s in layout.defense_slots if not layout.is_agent[s]]
     off_st = dict(zip(off_npc, _styles(offense_style, max(len(off_npc), 1), "offense")))

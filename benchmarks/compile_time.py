@@ -1,0 +1,91 @@
+"""Compile time of the batched env step, cold and with the persistent cache warm (issue 17 item 6).
+
+For each scenario, two fresh processes share one new, empty cache directory:
+
+* ``cold``: ``jax.jit(jax.vmap(env.step))`` lowered (tracing the Python into a jaxpr and MLIR)
+  and compiled by XLA, with nothing in the cache (the compiled program is then stored in it);
+* ``warm``: the same program in a second process, whose XLA compile is a cache load. The
+  tracing is not cached by JAX: a warm process pays it again.
+
+Rows give the lowering and compile seconds of each, their total, and the post-optimisation HLO
+instruction count (the program's size, which XLA's compile time follows). One device, the
+default action set, uniformly random actions as the example inputs. Results:
+benchmarks/results/compile_time.json.
+
+    python -m benchmarks.compile_time [--scenarios 1v0,1v1,2v2,3v3,4v5] [--batch 8192]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+
+SCENARIOS = "1v0,1v1,2v2,3v3,4v5"
+
+
+def _child(scenario, B, cache):
+    """Runs in a fresh process with the cache at ``cache``: lower and compile one step."""
+    import time
+
+    os.environ["JAXSOCCER_CPU_DEVICES"] = "1"
+    import jax
+
+    jax.config.update("jax_compilation_cache_dir", cache)
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
+    import jaxsoccer
+
+    env, params = jaxsoccer.make(scenario)
+    keys = jax.random.split(jax.random.PRNGKey(0), B)
+    _, states = jax.vmap(lambda k: env.reset(k, params))(keys)
+    actions = jax.vmap(lambda k: env.action_space(params).sample(k))(keys)
+    step = jax.jit(jax.vmap(env.step, in_axes=(0, 0, 0, None)))
+    t0 = time.perf_counter()
+    lowered = step.lower(keys, states, actions, params)
+    t1 = time.perf_counter()
+    compiled = lowered.compile()
+    t2 = time.perf_counter()
+    hlo = sum(1 for line in compiled.as_text().splitlines() if " = " in line)
+    print(json.dumps({"lower_s": t1 - t0, "compile_s": t2 - t1, "total_s": t2 - t0, "hlo_instructions": hlo}))
+
+
+def _run(scenario, B, cache):
+    cmd = [sys.executable, "-m", "benchmarks.compile_time", "--child", scenario, "--batch", str(B), "--cache", cache]
+    out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(allow_abbrev=False, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--scenarios", default=SCENARIOS)
+    ap.add_argument("--batch", type=int, default=8192)
+    ap.add_argument("--child", help=argparse.SUPPRESS)
+    ap.add_argument("--cache", help=argparse.SUPPRESS)
+    args = ap.parse_args(argv)
+    if args.batch < 1:
+        ap.error(f"--batch {args.batch}: must be a positive number of games")
+    if args.child:
+        return _child(args.child, args.batch, args.cache)
+
+    from benchmarks.common import machine_info, write_json
+
+    rows = []
+    for scenario in [s.strip() for s in args.scenarios.split(",") if s.strip()]:
+        with tempfile.TemporaryDirectory(prefix="jaxsoccer-cache-") as cache:
+            cold = _run(scenario, args.batch, cache)
+            warm = _run(scenario, args.batch, cache)
+        rows.append({"scenario": scenario, "batch": args.batch, "cold": cold, "warm": warm})
+        print(
+            f"{scenario}: cold {cold['lower_s']:.1f} s lowering + {cold['compile_s']:.1f} s compiling = {cold['total_s']:.1f} s "
+            f"({cold['hlo_instructions']:,} HLO instructions); warm cache {warm['lower_s']:.1f} + {warm['compile_s']:.1f} = {warm['total_s']:.1f} s",
+            flush=True,
+        )
+    path = write_json("compile_time.json", {"machine": machine_info(), "rows": rows})
+    print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()
