@@ -76,6 +76,8 @@ def test_expert_decisions_on_hand_built_parts():
         assert (int(got[0]), int(got[1])) == want, (args, got, want)
 
 
+# slow (~1.2 min); the bit-for-bit module test stays in the default run
+@pytest.mark.slow
 def test_a_deployed_module_replaces_the_decisions(states_3v3):
     env, params, states = states_3v3
     lay = env.layout

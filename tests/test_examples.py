@@ -42,6 +42,8 @@ def test_kick_to_target_analytic_formula_is_the_physics():
         assert float(loss) ** 0.5 < 2e-3, (target, rel, ball)
 
 
+# slow (~40 s): it repeats test_research_api's rollout test through the example script; the other examples stay
+@pytest.mark.slow
 def test_research_vmap_reports_goal_rates(capsys):
     out = _load("research_vmap").main(["--scenario", "1v0", "--games", "4", "--steps", "160", "--frames-per-trial", "150"])
     for name in ("hand-written", "random"):
@@ -51,6 +53,8 @@ def test_research_vmap_reports_goal_rates(capsys):
     assert "goal rate" in capsys.readouterr().out
 
 
+# slow (~25 s): test_env's facade test plays the same in-process HFO loop in the default run
+@pytest.mark.slow
 def test_hfo_agent_plays_episodes_to_server_down(capsys):
     from jaxsoccer import hfo
 

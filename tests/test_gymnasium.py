@@ -197,6 +197,8 @@ def _assert_infos_equal(a, b, path="infos"):
             np.testing.assert_allclose(x, y, rtol=1e-5, atol=1e-6, err_msg=f"{path}.{k}")
 
 
+# slow (~45 s); check_env and the seeded single-env rollout stay in the default run
+@pytest.mark.slow
 def test_vector_rollout_equals_sync_vector_env():
     vec, sync = JaxSoccerVectorEnv("1v0", num_envs=N, **VKW), _sync(**VKW)
     o1, i1 = vec.reset(seed=3)

@@ -63,6 +63,8 @@ def test_random_high_level_agent_plays_the_trials_then_gets_server_down(tmp_path
     assert all(m == "" for m in log["heard"])  # no teammate agent: nothing heard
 
 
+# slow (~3 min: five processes each compile a 2v2 game); the one-agent server game stays in the default run
+@pytest.mark.slow
 def test_two_offense_and_two_defense_agents_share_one_game(tmp_path):
     """Four agent processes (two talking attackers; a hand-coded goalie and defender) in one game:
     one ball for all, messages heard by the teammate one cycle later, trials recorded."""

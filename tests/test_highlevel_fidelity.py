@@ -66,6 +66,8 @@ def test_dribble_never_shoots_and_queues_its_dashes(one_v_zero):
     assert float(jnp.sum(jnp.abs(s2.npc_memory[0, act.INTENT_COLUMNS]))) == 0.0
 
 
+# slow (~1.5 min of rollouts); the hand-built DRIBBLE tests above stay in the default run
+@pytest.mark.slow
 def test_dribble_never_kicks_at_shot_speed_over_many_trials():
     env, params = jaxsoccer.make("1v0", actions="any", action_mask=False)
     B, T = 32, 150

@@ -68,6 +68,8 @@ def test_bad_style_names():
         npc.npc_commands(st, PARAMS, lay, ("agent2d", "agent2d", "random"), "agent2d", None)
 
 
+# slow (~1 min of batched games; benchmarks.npc_baselines measures the rates); the recorded-goalie tests stay
+@pytest.mark.slow
 def test_short_batched_1v1_run_scores_and_captures(game_1v1):
     lay, init_b, step_b = game_1v1
     B, T = 96, 160

@@ -159,5 +159,7 @@ def test_training_two_devices_equals_one():
     _on_two_devices(check_training_split_over_seeds)
 
 
+# slow (~45 s); the two-devices-equals-one training test stays in the default run
+@pytest.mark.slow
 def test_training_points_and_env_axis_split():
     _on_two_devices(check_training_split_over_points_and_envs)

@@ -28,6 +28,8 @@ def _write(tmp_path, text, name="study.yaml"):
     return str(p)
 
 
+# slow (~1.1 min: a whole study run); the study's start placement and config tests stay
+@pytest.mark.slow
 def test_scripted_go_to_ball_study_from_fixed_and_random_starts(tmp_path):
     path = _write(tmp_path, "name: t\nruns: []\n" + SCRIPTED + "eval: {episodes: 8, max_steps: 120, seed: 3, fixed_trials: 8}\n" + STARTS)
     rep = S.run_study(S.load_study(path), str(tmp_path / "out"), log=lambda s: None)
