@@ -68,18 +68,22 @@ def choose(policy: str, kickable, u):
     raise ValueError(f"policy {policy!r}: allowed {', '.join(POLICIES)}")
 
 
-def make_runner(scenario: str, policy: str, batch: int, chunk: int):
+def make_runner(scenario: str, policy, batch: int, chunk: int):
+    """``policy``: a name of :data:`POLICIES`, or a function (kickable, u, ball_to_goal) -> HFO
+    action ids (ball_to_goal: the ball's distance from the centre of the goal the agents attack)."""
     env, params = jaxsoccer.make(scenario, actions="any", action_mask=False)
+    rule = policy if callable(policy) else (lambda kickable, u, _d: choose(policy, kickable, u))
 
-    def act(obs, key):
+    def act(obs, state, key):
         kickable = obs[:, 5] > 0  # HFO's high-level feature 5: able to kick
-        aid = choose(policy, kickable, jax.random.uniform(key, kickable.shape))
+        to_goal = jnp.linalg.norm(state.world.ball_pos - jnp.asarray([52.5, 0.0]))
+        aid = rule(kickable, jax.random.uniform(key, kickable.shape), to_goal)
         return aid.astype(jnp.int32), jnp.zeros((env.num_agents, 3), jnp.float32)
 
     def one(carry, key):
         obs, state = carry
         ka, ks = jax.random.split(key)
-        obs, state, _, term, trunc, info = env.step(ks, state, act(obs, ka), params)
+        obs, state, _, term, trunc, info = env.step(ks, state, act(obs, state, ka), params)
         return (obs, state), jnp.where(term | trunc, info["status"], IN_GAME)
 
     @jax.jit
@@ -97,7 +101,7 @@ def make_runner(scenario: str, policy: str, batch: int, chunk: int):
     return init, run
 
 
-def measure(scenario: str, policy: str, trials: int = 500, batch: int = None, chunk: int = 250, seed: int = 0, max_chunks: int = 200):
+def measure(scenario: str, policy, trials: int = 500, batch: int = None, chunk: int = 250, seed: int = 0, max_chunks: int = 200):
     """Outcome shares of ``policy`` over the first trials of B games (B x K >= ``trials``)."""
     batch = batch or min(trials, 500)
     per = int(math.ceil(trials / batch))
@@ -126,8 +130,9 @@ def measure(scenario: str, policy: str, trials: int = 500, batch: int = None, ch
         if name == "goal":
             lo, hi = wilson_interval(k, n)
             res["goal_ci95"] = [100.0 * lo, 100.0 * hi]
-    res["real_goal"] = REAL_GOAL[policy][scenario]
-    res.update({f"real_{k}": v for k, v in REAL_OTHER.get((policy, scenario), {}).items()})
+    if not callable(policy):
+        res["real_goal"] = REAL_GOAL[policy][scenario]
+        res.update({f"real_{k}": v for k, v in REAL_OTHER.get((policy, scenario), {}).items()})
     return res
 
 

@@ -14,6 +14,15 @@
 #    33 % greedy at 1M steps and 83.9 % at 3M. Hard target copies every 500-2000 updates, fewer
 #    updates per step, or gamma 0.95 all learned far less within the budget (the goal reward has to
 #    propagate back through ~100 cycles).
+#  - advantage learning (Bellemare et al. 2016, alpha 0.9): SHOOT / DRIBBLE without the ball and MOVE
+#    with it leave the state unchanged, worth only (1 - gamma) Q less than the right action, and the
+#    greedy policy repeated them until the untouched-ball rule ended the trial. 1M steps, greedy
+#    over 1000 episodes, seeds 0 / 1 (2026-12-24): alpha 0.9 93.8 / 90.3 % (12 / 48 untouched-ball
+#    time-outs), without it 79.3 / 88.5 % (140 / 77; the run of 2026-12-22 at seed 0: 87.1 %);
+#    alpha 0.95 93.6 % (seed 0); alpha 0.9 with a policy average of 0.001: 93.3 / 91.6 %; alpha
+#    0.9 with gamma 0.995: 90.2 / 91.1 %; 3-step returns without it: 75.9 % (seed 0). The other
+#    failures are shots from afar: a scripted DRIBBLE-until-30-m-then-SHOOT policy scores 98.6 %
+#    here, SHOOT whenever kickable 94.0 % (500 trials each; python -m benchmarks.dribble_then_shoot).
 # No legal-action masks (seed 002 had none): with seed 004's masks a random policy already scores
 # ~98 % here (MOVE is never chosen with the ball), without them ~59 % (HFO's random baseline: 41 %).
 env:
@@ -22,6 +31,7 @@ env:
 algo:
   name: dqn
   double: true
+  advantage_learning: 0.9
   gamma: 0.99
   lr: 5.0e-4
   batch_size: 256
