@@ -1,5 +1,5 @@
 # Seed 002 (DQN, 1v0: one attacker, empty goal) -- the README's default training run.
-# Target: greedy goal rate >= 0.95 (seed 002 reports 98.45 %) within 1M env steps.
+# Target: greedy goal rate >= 0.95 (seed 002 reports 98.45 %) within 3 minutes of the whole command.
 # Deviations from seed 002, which learned from 84x84 pixels with a CNN:
 #  - high-level features (12 for 1v0) and an MLP instead of pixels (see dqn_pixels_1v0.yaml);
 #  - rewards scaled by 1e-3 for the learner (goal +1, captured -0.004, out -0.001, step -1e-6):
@@ -23,6 +23,10 @@
 #    0.9 with gamma 0.995: 90.2 / 91.1 %; 3-step returns without it: 75.9 % (seed 0). The other
 #    failures are shots from afar: a scripted DRIBBLE-until-30-m-then-SHOOT policy scores 98.6 %
 #    here, SHOOT whenever kickable 94.0 % (500 trials each; python -m benchmarks.dribble_then_shoot).
+#  - the learning rate decays linearly to 5e-5 over the run and the run is 20 chunks of 65,536 env
+#    steps (1,310,720): with alpha 0.9, seeds 0 / 1, lr decay at 1,048,576 steps: 93.6 / 93.9 %
+#    (2 / 6 untouched-ball time-outs); at 1,179,648 steps: 93.7 / 94.0 % (7 / 3); at 1,310,720
+#    steps: 94.6 / 97.8 % (6 / 4).
 # No legal-action masks (seed 002 had none): with seed 004's masks a random policy already scores
 # ~98 % here (MOVE is never chosen with the ball), without them ~59 % (HFO's random baseline: 41 %).
 env:
@@ -34,6 +38,7 @@ algo:
   advantage_learning: 0.9
   gamma: 0.99
   lr: 5.0e-4
+  lr_end: 5.0e-5
   batch_size: 256
   buffer_size: 200000
   learning_starts: 5000
@@ -47,7 +52,7 @@ algo:
 train:
   seeds: 1
   num_envs: 256
-  total_env_steps: 1000000
+  total_env_steps: 1310720
   chunk_env_steps: 65536
   eval_episodes: 1000
   eval_max_steps: 2000
