@@ -32,7 +32,12 @@ ROOT = os.path.dirname(HERE)
 
 # config -> (what it is compared with, paper figure, scripted baseline: (scenario, kind), target)
 CONFIGS = {
-    "dqn_1v0": ("Double DQN (Polyak target, advantage learning 0.9, lr decay), 1v0, seed 002 actions", "seed 002: 98.45 %", ("1v0", "goal"), ("goal_rate", 0.95)),
+    "dqn_1v0": (
+        "Double DQN (Polyak target, advantage learning 0.9, lr decay), 1v0, seed 002 actions",
+        "seed 002: 98.45 %",
+        ("1v0", "goal"),
+        ("goal_rate", 0.95),
+    ),
     "ddqn_1v1": ("Double DQN, 1v1 vs scripted keeper", "seed 002: 66.7 %", ("1v1", "goal"), ("goal_rate", "baseline")),
     "dqn_2v2": ("DQN 256-64, 2v2, agent + scripted mate", "seed 004: ~45 % (full state)", ("2v2", "goal"), None),
     "dqn_3v3": ("DQN 256-64, 3v3, agent + 2 scripted mates", "seed 004: ~27 % (full state)", ("3v3", "goal"), None),
