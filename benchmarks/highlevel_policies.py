@@ -101,7 +101,7 @@ def make_runner(scenario: str, policy, batch: int, chunk: int):
     return init, run
 
 
-def measure(scenario: str, policy, trials: int = 500, batch: int = None, chunk: int = 250, seed: int = 0, max_chunks: int = 200):
+def measure(scenario: str, policy: str, trials: int = 500, batch: int = None, chunk: int = 250, seed: int = 0, max_chunks: int = 200):
     """Outcome shares of ``policy`` over the first trials of B games (B x K >= ``trials``)."""
     batch = batch or min(trials, 500)
     per = int(math.ceil(trials / batch))
@@ -130,9 +130,8 @@ def measure(scenario: str, policy, trials: int = 500, batch: int = None, chunk: 
         if name == "goal":
             lo, hi = wilson_interval(k, n)
             res["goal_ci95"] = [100.0 * lo, 100.0 * hi]
-    if not callable(policy):
-        res["real_goal"] = REAL_GOAL[policy][scenario]
-        res.update({f"real_{k}": v for k, v in REAL_OTHER.get((policy, scenario), {}).items()})
+    res["real_goal"] = REAL_GOAL[policy][scenario]
+    res.update({f"real_{k}": v for k, v in REAL_OTHER.get((policy, scenario), {}).items()})
     return res
 
 
