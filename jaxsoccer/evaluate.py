@@ -24,6 +24,7 @@ import json
 import math
 import os
 import sys
+import threading
 import time
 from typing import Dict, List, Optional
 
@@ -61,13 +62,17 @@ def zeros_like_shapes(tree):
     return jax.tree_util.tree_map(z, tree)
 
 
-def policy_template(trainer: Trainer, points: int, seeds: int):
-    """Zero-filled batched policy parameters of the right structure (no compilation)."""
+def policy_template_shapes(trainer: Trainer, points: int, seeds: int):
+    """The ``ShapeDtypeStruct`` tree of the batched policy parameters (no compilation)."""
     _, hp = trainer.grid()
     keys = seed_keys(0, seeds, points)
     init = jax.vmap(jax.vmap(trainer.init, (0, None, None)), (0, 0, None))
-    shapes = jax.eval_shape(lambda k, h, e: jax.vmap(jax.vmap(trainer.policy_params))(init(k, h, e)), keys, hp, trainer.env_params)
-    return zeros_like_shapes(shapes)
+    return jax.eval_shape(lambda k, h, e: jax.vmap(jax.vmap(trainer.policy_params))(init(k, h, e)), keys, hp, trainer.env_params)
+
+
+def policy_template(trainer: Trainer, points: int, seeds: int):
+    """Zero-filled batched policy parameters of the right structure (no compilation)."""
+    return zeros_like_shapes(policy_template_shapes(trainer, points, seeds))
 
 
 EVAL_COPIES = 3  # live copies of each env's state and observation during a step (old, new, reset)
@@ -94,6 +99,50 @@ def evaluated_parameters(cfg: C.Config) -> str:
     return "the Q-network's final online parameters"
 
 
+class _Evaluation:
+    """The evaluation program of a trainer's policies and its arguments but the policy."""
+
+    def __init__(self, trainer: Trainer, episodes: int, seed: int, n_points: int, n_seeds: int, epsilon: Optional[float]):
+        cfg = trainer.cfg
+        self.per_seed = max(1, math.ceil(episodes / n_seeds))
+        self.epsilon = float(cfg.train.eval_epsilon if epsilon is None else epsilon)
+        if not 0.0 <= self.epsilon <= 1.0:
+            raise ValueError(f"evaluation epsilon must be in [0, 1], got {self.epsilon}")
+        _check_eval_memory(trainer, self.per_seed * n_seeds * n_points, episodes)
+        self.total = self.per_seed * n_seeds * n_points
+        self.fn = trainer.batched("evaluate", num_envs=self.per_seed, max_steps=cfg.train.eval_max_steps, epsilon=self.epsilon)
+        self.keys = seed_keys(seed, n_seeds, n_points, EVAL_KEY_OFFSET)
+        self.env_params = trainer.env_params
+
+
+class EvaluationAhead:
+    """The evaluation program compiled in a background thread while something else runs (the
+    training loop, whose one-device program leaves the other CPU cores idle): pass it to
+    :func:`evaluate_policy`, which waits for it. ``compile_s``: the thread's compile seconds;
+    ``error``: what the compile raised (the evaluation then compiles as usual and raises it)."""
+
+    def __init__(self, trainer: Trainer, policy_shapes, episodes: int, seed: int, epsilon: Optional[float] = None):
+        """``policy_shapes``: the batched policy's tree (``ShapeDtypeStruct`` or array leaves)."""
+        n_points, n_seeds = jax.tree_util.tree_leaves(policy_shapes)[0].shape[:2]
+        self.evaluation = _Evaluation(trainer, episodes, seed, n_points, n_seeds, epsilon)
+        self.compile_s, self.error = 0.0, None
+        shapes = jax.tree_util.tree_map(lambda x: jax.ShapeDtypeStruct(jnp.shape(x), x.dtype), policy_shapes)
+        self._thread = threading.Thread(target=self._compile, args=(shapes,), name="compile-evaluation", daemon=True)
+        self._thread.start()
+
+    def _compile(self, shapes) -> None:
+        ev = self.evaluation
+        try:
+            with CompileClock(this_thread_only=True) as clock:
+                ev.fn.compile_ahead(shapes, ev.keys, ev.env_params)
+            self.compile_s = clock.seconds
+        except Exception as e:  # noqa: BLE001 -- re-raised by the evaluation's own compile
+            self.error = e
+
+    def wait(self) -> None:
+        self._thread.join()
+
+
 def evaluate_policy(
     trainer: Trainer,
     policy,
@@ -103,20 +152,18 @@ def evaluate_policy(
     epsilon: Optional[float] = None,
     env_steps_trained: Optional[int] = None,
     progress: bool = False,
+    ahead: Optional[EvaluationAhead] = None,
 ) -> Dict:
     """Run the evaluation (greedy, or epsilon-greedy: ``epsilon``, default ``train.eval_epsilon``)
     and build the report (one per grid point under ``"sweep"``). ``env_steps_trained`` (per seed)
-    goes into the report; ``progress`` shows a bar (stderr) while the rollout compiles and runs."""
+    goes into the report; ``progress`` shows a bar (stderr) while the rollout compiles and runs;
+    ``ahead``: the same evaluation's program being compiled in the background (made with the same
+    ``episodes``, ``seed`` and ``epsilon``)."""
     cfg = trainer.cfg
     leaves = jax.tree_util.tree_leaves(policy)
     n_points, n_seeds = leaves[0].shape[:2]
-    per_seed = max(1, math.ceil(episodes / n_seeds))
-    eps = float(cfg.train.eval_epsilon if epsilon is None else epsilon)
-    if not 0.0 <= eps <= 1.0:
-        raise ValueError(f"evaluation epsilon must be in [0, 1], got {eps}")
-    _check_eval_memory(trainer, per_seed * n_seeds * n_points, episodes)
-    f = trainer.batched("evaluate", num_envs=per_seed, max_steps=cfg.train.eval_max_steps, epsilon=eps)
-    total = per_seed * n_seeds * n_points
+    ev = ahead.evaluation if ahead is not None else _Evaluation(trainer, episodes, seed, n_points, n_seeds, epsilon)
+    per_seed, eps, total = ev.per_seed, ev.epsilon, ev.total
     bar = tqdm(
         total=total,
         disable=not progress,
@@ -128,10 +175,13 @@ def evaluate_policy(
     )
     t0 = time.perf_counter()
     with CompileClock() as clock, Ticker(bar.set_postfix_str, "compiling + rolling out", clock):
-        out = jax.device_get(f(policy, seed_keys(seed, n_seeds, n_points, EVAL_KEY_OFFSET), trainer.env_params))
+        if ahead is not None:
+            ahead.wait()
+        out = jax.device_get(ev.fn(policy, ev.keys, ev.env_params))
     wall = time.perf_counter() - t0
+    compile_s = clock.seconds + (ahead.compile_s if ahead is not None else 0.0)
     bar.update(total)
-    bar.set_postfix_str(f"{wall:.0f} s ({clock.seconds:.0f} s compiling)")
+    bar.set_postfix_str(f"{wall:.0f} s ({compile_s:.0f} s compiling" + (", ahead of time)" if ahead is not None and ahead.compile_s else ")"))
     bar.close()
     settings = {
         "episodes_requested": int(episodes),
@@ -148,7 +198,9 @@ def evaluate_policy(
         "evaluated_parameters": evaluated_parameters(cfg),
         "env_steps_trained_per_seed": None if env_steps_trained is None else int(env_steps_trained),
         "eval_wall_s": round(wall, 2),
-        "eval_compile_s": round(clock.seconds, 2),
+        "eval_compile_s": round(compile_s, 2),
+        # seconds of eval_compile_s spent in a background thread during training, not in eval_wall_s
+        "eval_compile_ahead_s": round(ahead.compile_s, 2) if ahead is not None else 0.0,
         **code_version(),
     }
     points = points if points is not None else [{}] * n_points

@@ -32,9 +32,7 @@ uninterrupted one.
 from __future__ import annotations
 
 import argparse
-import csv
 import hashlib
-import io
 import json
 import os
 import re
@@ -50,11 +48,12 @@ from tqdm import tqdm
 from jaxsoccer.algos import config as C
 from jaxsoccer.algos.hparams import static_key
 from jaxsoccer.algos.loop import Trainer, make_train  # noqa: F401  (re-exported: jaxsoccer.train.make_train)
-from jaxsoccer.evaluate import evaluate_policy, seed_keys, summary_line, unfinished_warning, write_report, zeros_like_shapes
+from jaxsoccer.evaluate import EvaluationAhead, evaluate_policy, seed_keys, summary_line, unfinished_warning, write_report, zeros_like_shapes
 from jaxsoccer.util import checkpoint, compile_cache
 from jaxsoccer.util.memory import MEMORY_SHARE, machine_memory_bytes, tree_bytes
 from jaxsoccer.util.progress import CompileClock, Ticker
 from jaxsoccer.util.provenance import code_version
+from jaxsoccer.util.run_logs import TensorBoardLog, metric_rows, plot_learning_curve, read_metrics_csv, write_metrics_csv
 
 RUN_FILES = ("config.yaml", "metrics.csv", "checkpoints", "policy.msgpack", "policy.json", "eval.json", "learning_curve.png", "run.json", "tensorboard")
 # keys that may differ between a checkpointed run and its resumption
@@ -174,143 +173,6 @@ def _make_writable_folder(out: str) -> None:
         raise RunDirError(f"cannot write into the output folder {out!r} (permission denied)")
 
 
-def _metric_rows(m: Dict[str, np.ndarray], chunk: int, points: List[Dict], wall: float) -> List[Dict]:
-    rows = []
-    n_points, n_seeds = np.asarray(m["env_steps"]).shape[:2]
-    for p in range(n_points):
-        for s in range(n_seeds):
-            row = {"point": p, "seed": s, "chunk": chunk, "wall_time": round(wall, 3)}
-            for k, v in points[p].items():
-                row[f"hp:{k}"] = v
-            for k, v in m.items():
-                x = np.asarray(v)[p, s]
-                row[k] = x.item()
-            rows.append(row)
-    return rows
-
-
-def write_metrics_csv(path: str, rows: List[Dict]) -> None:
-    if not rows:
-        return
-    cols = list(rows[0].keys())
-    buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore")
-    w.writeheader()
-    w.writerows(rows)
-    checkpoint.atomic_write_text(path, buf.getvalue())
-
-
-def read_metrics_csv(path: str, before_chunk: int, rows_per_chunk: int = None) -> List[Dict]:
-    """The rows of chunks ``< before_chunk``. With ``rows_per_chunk`` (grid points x seeds) every one
-    of those chunks must be there in full, else a ValueError says which are missing: a resumed
-    run never silently loses part of its history."""
-    if not os.path.isfile(path):
-        if rows_per_chunk and before_chunk > 0:
-            raise ValueError(f"cannot resume: {path} is missing but the checkpoint is at chunk {before_chunk}; restore it, or start over with --force")
-        return []
-    try:
-        with open(path, newline="", encoding="utf-8") as fh:
-            rows = list(csv.DictReader(fh))
-        out = [{k: _num(v) for k, v in r.items()} for r in rows if int(r["chunk"]) < before_chunk]
-    except (ValueError, TypeError, KeyError, csv.Error) as e:
-        raise ValueError(f"cannot resume: {path} is damaged ({type(e).__name__}: {e}); restore it, or start over with --force") from None
-    if rows_per_chunk:
-        counts = {}
-        for r in out:
-            counts[int(r["chunk"])] = counts.get(int(r["chunk"]), 0) + 1
-        missing = [c for c in range(before_chunk) if counts.get(c, 0) != rows_per_chunk]
-        if missing:
-            raise ValueError(
-                f"cannot resume: {path} lacks the rows of chunk(s) {', '.join(map(str, missing))} (the checkpoint is at chunk {before_chunk}); "
-                "restore the file, or start over with --force"
-            )
-    return out
-
-
-def _num(v: str):
-    try:
-        f = float(v)
-    except (TypeError, ValueError):
-        return v
-    return int(f) if f.is_integer() and "." not in v and "e" not in v.lower() and "nan" not in v.lower() else f
-
-
-def plot_learning_curve(path: str, rows: List[Dict], points: List[Dict], title: str) -> None:
-    """Goal rate and episode return against env steps (mean over seeds, min-max band)."""
-    import matplotlib  # lazy: pyplot needs its Agg backend chosen first, and only this function plots
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
-    for p in range(len(points)):
-        sub = [r for r in rows if int(r["point"]) == p]
-        seeds = sorted({int(r["seed"]) for r in sub})
-        chunks = sorted({int(r["chunk"]) for r in sub})
-        label = ", ".join(f"{k.split('.')[-1]}={v}" for k, v in points[p].items()) or None
-        for ax, key in zip(axes, ("goal_rate", "episode_return")):
-            grid = np.full((len(seeds), len(chunks)), np.nan)
-            steps = np.zeros(len(chunks))
-            for r in sub:
-                i, j = seeds.index(int(r["seed"])), chunks.index(int(r["chunk"]))
-                grid[i, j] = float(r[key])
-                steps[j] = float(r["env_steps"])
-            with np.errstate(all="ignore"):
-                import warnings
-
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore", RuntimeWarning)
-                    mean, lo, hi = np.nanmean(grid, 0), np.nanmin(grid, 0), np.nanmax(grid, 0)
-            (line,) = ax.plot(steps, mean, label=label)
-            if len(seeds) > 1:
-                ax.fill_between(steps, lo, hi, alpha=0.2, color=line.get_color())
-            ax.set_xlabel("env steps per seed")
-            ax.set_ylabel(key.replace("_", " "))
-    axes[0].set_ylim(-0.02, 1.02)
-    if len(points) > 1:
-        axes[0].legend(fontsize=7)
-    fig.suptitle(title)
-    fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100)
-    plt.close(fig)
-    checkpoint.atomic_write_bytes(path, buf.getvalue())
-
-
-class _TensorBoard:
-    """The metrics rows as TensorBoard scalars (one event folder per grid point and seed, so that
-    TensorBoard overlays the seeds); a no-op when ``tensorboardX`` is not installed."""
-
-    SKIP = ("point", "seed", "chunk", "env_steps")
-
-    def __init__(self, folder: str, purge_step: Optional[int], log):
-        self.folder, self.purge_step, self.writers = folder, purge_step, {}
-        try:
-            from tensorboardX import SummaryWriter
-        except ImportError:
-            self.cls = None
-            log("info: tensorboardX is not installed; no TensorBoard events (pip install 'jaxsoccer[tensorboard]')")
-        else:
-            self.cls = SummaryWriter
-
-    def write(self, rows: List[Dict]) -> None:
-        if self.cls is None:
-            return
-        for r in rows:
-            key = (int(r["point"]), int(r["seed"]))
-            if key not in self.writers:  # purge_step drops events a resumed run rewrites
-                self.writers[key] = self.cls(os.path.join(self.folder, f"p{key[0]}_s{key[1]}"), purge_step=self.purge_step)
-            w, step = self.writers[key], int(r["env_steps"])
-            for k, v in r.items():
-                if k not in self.SKIP and not k.startswith("hp:") and isinstance(v, (int, float)) and not isinstance(v, bool) and np.isfinite(v):
-                    w.add_scalar(k, float(v), step)
-            w.flush()
-
-    def close(self) -> None:
-        for w in self.writers.values():
-            w.close()
-
-
 def _runner_template(trainer: Trainer, keys, hp):
     """The shapes and dtypes of the batched runner state (no allocation)."""
     init = jax.vmap(jax.vmap(trainer.init, (0, None, None)), (0, 0, None))
@@ -394,7 +256,7 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
         start, rows = 0, []
         runner = trainer.batched("init")(keys, hp, env_params)
     status("running", chunk=start, wall_time_total_s=round(prior_s, 2))
-    tb = _TensorBoard(os.path.join(out, "tensorboard"), start * trainer.chunk_env_steps + 1 if resume else None, log)
+    tb = TensorBoardLog(os.path.join(out, "tensorboard"), start * trainer.chunk_env_steps + 1 if resume else None, log)
     chunk_fn = trainer.batched("chunk")
     # tqdm's own rate and ETA would count the first chunk's compile: the bar shows the elapsed time
     # and an ETA from the chunks after the first (eta_seconds); during the first chunk a ticker says
@@ -409,8 +271,8 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
         dynamic_ncols=True,
         bar_format="{desc}: {percentage:3.0f}%|{bar}| {n_fmt}/{total_fmt} chunks [{elapsed}{postfix}]",
     )
-    t_loop, steps_done, chunk_times, first_chunk_s = time.time(), 0, [], None
-    clock = CompileClock().__enter__()
+    t_loop, steps_done, chunk_times, first_chunk_s, ahead = time.time(), 0, [], None, None
+    clock = CompileClock(this_thread_only=True).__enter__()  # the evaluation compiled ahead is counted apart
     for c in range(start, trainer.num_chunks):
         t_chunk = time.perf_counter()
         if c == start:
@@ -418,12 +280,13 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
                 runner, m = chunk_fn(runner, hp, env_params)
                 m = jax.device_get(m)
             first_chunk_s = time.perf_counter() - t_chunk
+            ahead = _evaluation_ahead(trainer, runner)
         else:
             runner, m = chunk_fn(runner, hp, env_params)
             m = jax.device_get(m)
             chunk_times.append(time.perf_counter() - t_chunk)
         steps_done += trainer.chunk_env_steps * n_seeds * n_points
-        new_rows = _metric_rows(m, c, points, total_s())
+        new_rows = metric_rows(m, c, points, total_s())
         rows.extend(new_rows)
         tb.write(new_rows)
         with np.errstate(all="ignore"):
@@ -467,7 +330,9 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
     if rows:
         plot_learning_curve(os.path.join(out, "learning_curve.png"), rows, points, f"{cfg.algo.name} on {cfg.env.scenario}")
     t_eval = time.time()
-    report = evaluate_policy(trainer, policy, cfg.train.eval_episodes, cfg.train.seed, points, env_steps_trained=trainer.total_env_steps, progress=progress)
+    report = evaluate_policy(
+        trainer, policy, cfg.train.eval_episodes, cfg.train.seed, points, env_steps_trained=trainer.total_env_steps, progress=progress, ahead=ahead
+    )
     write_report(os.path.join(out, "eval.json"), report)
     sps = steps_done / loop_wall if loop_wall > 0 and steps_done else float("nan")
     per_chunk = trainer.chunk_env_steps * n_seeds * n_points
@@ -491,6 +356,16 @@ def run_training(cfg: C.Config, out: str, resume: bool = False, progress: bool =
         log("warning: " + warning)
     log(f"wrote {out} ({time.time() - t_start:.1f} s; {sps:,.0f} env steps/s in the training loop, compile included)")
     return report
+
+
+def _evaluation_ahead(trainer: Trainer, runner) -> Optional[EvaluationAhead]:
+    """On an accelerator, start compiling the evaluation on the host while the device trains.
+    Not on a CPU backend: the training program already keeps every core busy (1v0's DQN runs at
+    12.0K env-steps/s on 2 cores, 5.9K on one), and compiling beside it cost 21 s more than after it."""
+    if jax.default_backend() == "cpu":
+        return None
+    shapes = jax.eval_shape(jax.vmap(jax.vmap(trainer.policy_params)), runner)
+    return EvaluationAhead(trainer, shapes, trainer.cfg.train.eval_episodes, trainer.cfg.train.seed)
 
 
 def eta_seconds(chunk_times: List[float], remaining: int) -> Optional[float]:

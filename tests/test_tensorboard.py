@@ -49,7 +49,7 @@ def test_training_writes_tensorboard_events(tmp_path):
 def test_without_tensorboardx_one_info_line(tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "tensorboardX", None)  # import fails as if not installed
     lines = []
-    tb = train._TensorBoard(str(tmp_path / "tb"), None, lines.append)
+    tb = train.TensorBoardLog(str(tmp_path / "tb"), None, lines.append)
     tb.write([{"point": 0, "seed": 0, "chunk": 0, "env_steps": 10, "goal_rate": 0.5}])
     tb.close()
     assert len(lines) == 1 and "tensorboardX" in lines[0] and lines[0].startswith("info:")

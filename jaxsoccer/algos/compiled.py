@@ -4,6 +4,7 @@ optionally with their batch split over the local devices (the training loop's pr
 from __future__ import annotations
 
 import itertools
+import threading
 from typing import Any, Callable, Dict, Optional
 
 import chex
@@ -33,6 +34,8 @@ class Compiled:
         self._sharded = sharded
         self._by_sig: Dict[Any, Callable] = {}
         self._placement: Dict[Any, Any] = {}  # signature -> (batch axis, argument shardings) when split
+        self._ahead: Dict[Any, Callable] = {}  # signature -> executable compiled by compile_ahead
+        self._lock = threading.RLock()
 
     @staticmethod
     def _signature(args):
@@ -57,8 +60,7 @@ class Compiled:
         fn = parallel.shard_map_fn(self._fn, mesh, in_specs, split[2])
         return fn, (tuple(NamedSharding(mesh, p) for p in in_specs), NamedSharding(mesh, split[2])), axis
 
-    def __call__(self, *args):
-        sig = self._signature(args)
+    def _jitted(self, sig, args):
         f = self._by_sig.get(sig)
         if f is None:
             inner, shardings, axis = self._plan(args)
@@ -72,10 +74,27 @@ class Compiled:
             self._by_sig[sig] = f
             if shardings is not None:
                 self._placement[sig] = (axis, shardings[0])
+        return f
+
+    def __call__(self, *args):
+        sig = self._signature(args)
+        with self._lock:  # one trace per signature, also when another thread is compiling it ahead
+            f = self._ahead.get(sig) or self._jitted(sig, args)
         placed = self._placement.get(sig)
         if placed is not None:  # place the arguments on the mesh (no copy when already there)
             args = jax.device_put(args, placed[1])
         return f(*args)
+
+    def compile_ahead(self, *args) -> None:
+        """Trace, lower and compile the program for this argument signature now (``args`` may
+        have ``ShapeDtypeStruct`` leaves), so that a later call with arrays of that signature runs
+        at once; meant for a background thread while other programs run (the evaluation is
+        compiled while the training loop runs). A signature already compiled is left alone."""
+        sig = self._signature(args)
+        with self._lock:
+            if sig in self._ahead or (sig in self._by_sig and self._by_sig[sig]._cache_size()):
+                return
+            self._ahead[sig] = self._jitted(sig, args).lower(*args).compile()
 
     def batch_axis(self, *args) -> Optional[str]:
         """The axis split over devices for this argument signature (after a call): ``"seeds"``,
@@ -86,11 +105,14 @@ class Compiled:
     def compiled_text(self, *args) -> str:
         """The optimised HLO of the program already compiled for this argument signature (shapes
         suffice: ``ShapeDtypeStruct`` leaves work), for inspecting what XLA made of the loop."""
-        f = self._by_sig.get(self._signature(args))
+        sig = self._signature(args)
+        if sig in self._ahead:
+            return self._ahead[sig].as_text()
+        f = self._by_sig.get(sig)
         if f is None:
             raise ValueError("compiled_text: call the function once with arguments of this signature first")
         return f.lower(*args).compile().as_text()
 
     def compiled_count(self) -> int:
         """How many signatures were compiled (each exactly once)."""
-        return sum(f._cache_size() for f in self._by_sig.values())
+        return sum(f._cache_size() for f in self._by_sig.values()) + len(self._ahead)

@@ -19,15 +19,19 @@ COMPILE_EVENTS = (
 
 class CompileClock:
     """Seconds spent compiling (tracing + lowering + XLA) while the context is open, summed over
-    every program compiled in it (``seconds``); a program read from the persistent compilation
-    cache counts only its tracing and lowering."""
+    every program compiled in it (``seconds``), in any thread or (``this_thread_only``) in the
+    thread that made the clock; a program read from the persistent compilation cache counts only
+    its tracing and lowering."""
 
-    def __init__(self):
+    def __init__(self, this_thread_only: bool = False):
         self.seconds = 0.0
         self._lock = threading.Lock()
+        # JAX reports a compile in the thread that compiles: ``this_thread_only`` leaves out the
+        # programs another thread compiles meanwhile (the evaluation compiled ahead of time)
+        self._thread = threading.get_ident() if this_thread_only else None
 
     def _listen(self, event: str, duration: float, **_kw) -> None:
-        if event in COMPILE_EVENTS:
+        if event in COMPILE_EVENTS and (self._thread is None or threading.get_ident() == self._thread):
             with self._lock:
                 self.seconds += float(duration)
 
