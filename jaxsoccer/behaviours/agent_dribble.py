@@ -18,7 +18,7 @@ import jax.numpy as jnp
 from jaxsoccer.behaviours.context import cmd_dash, cmd_none, first_of, own_state, select, team_sets, with_ok
 from jaxsoccer.behaviours.dribbling import dribble_search
 from jaxsoccer.behaviours.evaluation import field_eval
-from jaxsoccer.behaviours.holding import hold_ball
+from jaxsoccer.behaviours.holding import FACE_POINT_X, hold_ball
 from jaxsoccer.behaviours.kicking import kick_accel_cmd
 from jaxsoccer.behaviours.movement import turn_cmd, turn_to_point
 from jaxsoccer.sim import field
@@ -117,14 +117,16 @@ def dribble_agent(ctx, i, intent, side=None):
     face = jnp.stack([jnp.asarray(FORWARD_POINT_X, dt), 0.5 * p[1]])
     keep_r = ctx.kick_area[i] - safe_norm(v) * pp.player_rand - safe_norm(vb) * pp.ball_rand - 0.2
     stays = safe_norm((p + v) - (b + vb)) < keep_r
-    forward = select(stays, turn_to_point(ctx, i, face, True), hold_ball(ctx, i, face, side))
+    # one hold (its face point: the forward one when turning forward, else its default)
+    held = hold_ball(ctx, i, jnp.where(to_forward, face, jnp.asarray([FACE_POINT_X, 0.0], dt)), side)
+    forward = select(stays, turn_to_point(ctx, i, face, True), held)
     # the chain action: the best short dribble if it beats the current state, else hold
     ds = dribble_search(ctx, i, side)
     k = jnp.argmax(ds.value)
     now, _ = field_eval(b[None], fr.pos[oi], ov, ctx.goalie[oi] & ov, jnp.ones((1,), bool))
     go = ds.valid[k] & (ds.value[k] > now[0])
     kick = kick_accel_cmd(ctx, i, ds.accel[k], True, fr)
-    with_ball = first_of([(to_forward, forward), (go, kick)], hold_ball(ctx, i, None, side))
+    with_ball = first_of([(to_forward, forward), (go, kick)], held)
     queued = jnp.concatenate([jnp.stack([ds.turns[k], ds.dashes[k]]), ds.end[k] * fr.sign])
     ball_intent = jnp.where(go & ~to_forward, queued, _no_intent(dt))
     cont, cont_intent = dribble_without_ball(ctx, i, intent, side)

@@ -8,7 +8,7 @@ from __future__ import annotations
 import jax.numpy as jnp
 import numpy as np
 
-from jaxsoccer.behaviours.context import cmd_none, first_of, own_state, team_sets
+from jaxsoccer.behaviours.context import cmd_none, first_of, own_state, select, team_sets
 from jaxsoccer.behaviours.kicking import kick_accel_cmd, kick_rate
 from jaxsoccer.behaviours.movement import turn_to_point
 from jaxsoccer.physics import per_player
@@ -77,7 +77,7 @@ def keep_point_score(ctx, i, pts, side=None):
     return jnp.where(far_move, score * rate, score)
 
 
-def _keep_points(ctx, i):
+def _keep_points(ctx, i, rate):
     """(points (K, 2), feasible (K,), kick rate there (K,)): Body_HoldBall's candidates around the
     next position, 20 directions x the near / mid / far rings: reachable with one kick, stoppable
     there, and (mid and far) safe from the noise of the kick (its kick_rand scaled by the power
@@ -93,7 +93,6 @@ def _keep_points(ctx, i):
     pts = (p + v) + polar(R, A)  # (K, 2)
     move = pts - fr.ball_pos
     accel = move - fr.ball_vel
-    rate, _ = kick_rate(ctx, i, fr)
     can_kick = safe_norm(accel) < pp.maxpower * rate
     dir_diff = jnp.abs(wrap_angle(A - body))
     rate_there = ctx.kpr[i] * (1.0 - 0.25 * dir_diff / jnp.pi - 0.25 * (R - ctx.psize[i] - pp.ball_size) / ctx.kmargin[i])
@@ -121,26 +120,26 @@ def hold_ball(ctx, i, face_point_own=None, side=None):
     my_next = p + v
     ball_next = fr.ball_pos + fr.ball_vel
     rate, _ = kick_rate(ctx, i, fr)
+    # the keep points' scores at once: the ball's next position (1), the point in front (2), the
+    # keep points around the body (3)
+    front = my_next + polar(ctx.psize[i] + pp.ball_size + 0.05, body)
+    pts, feasible, rate_there = _keep_points(ctx, i, rate)
+    scores = keep_point_score(ctx, i, jnp.concatenate([ball_next[None], front[None], pts]), side)
     # 1. turn towards the face point while the ball stays safely kickable
     safe = ctx.kick_area[i] - safe_norm(v) * pp.player_rand - safe_norm(fr.ball_vel) * pp.ball_rand - 0.15
     inertia_end = p + v / (1.0 - ctx.decay[i])
     facing = jnp.abs(wrap_angle(vec_angle(face - inertia_end) - body)) < deg2rad(5.0)
-    turn_ok = _in_pitch(ball_next) & (safe_norm(ball_next - my_next) <= safe) & ~facing & (keep_point_score(ctx, i, ball_next[None], side)[0] >= KEEP_SCORE)
+    turn_ok = _in_pitch(ball_next) & (safe_norm(ball_next - my_next) <= safe) & ~facing & (scores[0] >= KEEP_SCORE)
     # 2. keep the ball just in front of the body
-    front = my_next + polar(ctx.psize[i] + pp.ball_size + 0.05, body)
     a_front = front - fr.ball_pos - fr.ball_vel
-    front_ok = _in_pitch(front) & (safe_norm(a_front) <= pp.maxpower * rate) & (keep_point_score(ctx, i, front[None], side)[0] >= KEEP_SCORE)
+    front_ok = _in_pitch(front) & (safe_norm(a_front) <= pp.maxpower * rate) & (scores[1] >= KEEP_SCORE)
     # 3. the best keep point around the body
-    pts, feasible, rate_there = _keep_points(ctx, i)
-    raw = keep_point_score(ctx, i, pts, side)
+    raw = scores[2:]
     # evaluateKeepPoints' tie-break: safe points by their kick rate, the others by the ball's move
     score = jnp.where(feasible, raw + jnp.where(raw < KEEP_SCORE, safe_norm(pts - fr.ball_pos), 1000.0 * rate_there), -jnp.inf)
     k = jnp.argmax(score)
     a_keep = pts[k] - fr.ball_pos - fr.ball_vel
-    # 4. stop the ball
-    rel = lambda a: kick_accel_cmd(ctx, i, a, True, fr)
-    out = first_of(
-        [(turn_ok, turn_to_point(ctx, i, face, True)), (front_ok, rel(a_front)), (feasible[k], rel(a_keep))],
-        rel(-fr.ball_vel),
-    )
+    # 4. stop the ball; one kick command for whichever of 2-4 applies
+    accel = jnp.where(front_ok, a_front, jnp.where(feasible[k], a_keep, -fr.ball_vel))
+    out = select(turn_ok, turn_to_point(ctx, i, face, True), kick_accel_cmd(ctx, i, accel, True, fr))
     return first_of([(~ctx.kickable[i], cmd_none(False, dt))], out)
