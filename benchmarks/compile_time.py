@@ -7,12 +7,14 @@ For each scenario, two fresh processes share one new, empty cache directory:
 * ``warm``: the same program in a second process, whose XLA compile is a cache load. The
   tracing is not cached by JAX: a warm process pays it again.
 
-Rows give the lowering and compile seconds of each, their total, and the post-optimisation HLO
-instruction count (the program's size, which XLA's compile time follows). One device, the
-default action set, uniformly random actions as the example inputs. Results:
-benchmarks/results/compile_time.json.
+Rows give the lowering and compile seconds of each, their total, the post-optimisation HLO
+instruction count (the program's size, which XLA's compile time follows) and the compiled step's
+run time (median of 10 calls from the spawn states, after one warm-up). One device, the default
+action set, uniformly random actions as the example inputs. ``--opt-levels default,1`` repeats
+every row with XLA's backend optimisation level set per program (``compiler_options``), to weigh
+its compile time against its run time. Results: benchmarks/results/compile_time.json.
 
-    python -m benchmarks.compile_time [--scenarios 1v0,1v1,2v2,3v3,4v5] [--batch 8192]
+    python -m benchmarks.compile_time [--scenarios 1v0,1v1,2v2,3v3,4v5] [--batch 8192] [--opt-levels default,1]
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ import tempfile
 SCENARIOS = "1v0,1v1,2v2,3v3,4v5"
 
 
-def _child(scenario, B, cache):
+def _child(scenario, B, cache, level):
     """Runs in a fresh process with the cache at ``cache``: lower and compile one step."""
     import time
 
@@ -42,18 +44,26 @@ def _child(scenario, B, cache):
     keys = jax.random.split(jax.random.PRNGKey(0), B)
     _, states = jax.vmap(lambda k: env.reset(k, params))(keys)
     actions = jax.vmap(lambda k: env.action_space(params).sample(k))(keys)
-    step = jax.jit(jax.vmap(env.step, in_axes=(0, 0, 0, None)))
+    opts = {} if level == "default" else {"xla_backend_optimization_level": int(level)}
+    step = jax.jit(jax.vmap(env.step, in_axes=(0, 0, 0, None)), compiler_options=opts)
     t0 = time.perf_counter()
     lowered = step.lower(keys, states, actions, params)
     t1 = time.perf_counter()
     compiled = lowered.compile()
     t2 = time.perf_counter()
     hlo = sum(1 for line in compiled.as_text().splitlines() if " = " in line)
-    print(json.dumps({"lower_s": t1 - t0, "compile_s": t2 - t1, "total_s": t2 - t0, "hlo_instructions": hlo}))
+    jax.block_until_ready(compiled(keys, states, actions, params))
+    runs = []
+    for _ in range(10):
+        t = time.perf_counter()
+        jax.block_until_ready(compiled(keys, states, actions, params))
+        runs.append(time.perf_counter() - t)
+    run_ms = 1e3 * sorted(runs)[len(runs) // 2]
+    print(json.dumps({"lower_s": t1 - t0, "compile_s": t2 - t1, "total_s": t2 - t0, "hlo_instructions": hlo, "step_ms": run_ms}))
 
 
-def _run(scenario, B, cache):
-    cmd = [sys.executable, "-m", "benchmarks.compile_time", "--child", scenario, "--batch", str(B), "--cache", cache]
+def _run(scenario, B, cache, level):
+    cmd = [sys.executable, "-m", "benchmarks.compile_time", "--child", scenario, "--batch", str(B), "--cache", cache, "--level", level]
     out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
     return json.loads(out.strip().splitlines()[-1])
 
@@ -62,27 +72,35 @@ def main(argv=None):
     ap = argparse.ArgumentParser(allow_abbrev=False, description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scenarios", default=SCENARIOS)
     ap.add_argument("--batch", type=int, default=8192)
+    ap.add_argument("--opt-levels", default="default", help="comma-separated XLA backend optimisation levels: default, 0-3 (default: default)")
     ap.add_argument("--child", help=argparse.SUPPRESS)
+    ap.add_argument("--level", default="default", help=argparse.SUPPRESS)
     ap.add_argument("--cache", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.batch < 1:
         ap.error(f"--batch {args.batch}: must be a positive number of games")
+    levels = [x.strip() for x in args.opt_levels.split(",") if x.strip()]
+    bad = [x for x in levels if x != "default" and x not in ("0", "1", "2", "3")]
+    if bad or not levels:
+        ap.error(f"--opt-levels {args.opt_levels!r}: expected a comma-separated list of default, 0, 1, 2, 3")
     if args.child:
-        return _child(args.child, args.batch, args.cache)
+        return _child(args.child, args.batch, args.cache, args.level)
 
     from benchmarks.common import machine_info, write_json
 
     rows = []
     for scenario in [s.strip() for s in args.scenarios.split(",") if s.strip()]:
-        with tempfile.TemporaryDirectory(prefix="jaxsoccer-cache-") as cache:
-            cold = _run(scenario, args.batch, cache)
-            warm = _run(scenario, args.batch, cache)
-        rows.append({"scenario": scenario, "batch": args.batch, "cold": cold, "warm": warm})
-        print(
-            f"{scenario}: cold {cold['lower_s']:.1f} s lowering + {cold['compile_s']:.1f} s compiling = {cold['total_s']:.1f} s "
-            f"({cold['hlo_instructions']:,} HLO instructions); warm cache {warm['lower_s']:.1f} + {warm['compile_s']:.1f} = {warm['total_s']:.1f} s",
-            flush=True,
-        )
+        for level in levels:
+            with tempfile.TemporaryDirectory(prefix="jaxsoccer-cache-") as cache:
+                cold = _run(scenario, args.batch, cache, level)
+                warm = _run(scenario, args.batch, cache, level)
+            rows.append({"scenario": scenario, "batch": args.batch, "opt_level": level, "cold": cold, "warm": warm})
+            print(
+                f"{scenario} (opt level {level}): cold {cold['lower_s']:.1f} s lowering + {cold['compile_s']:.1f} s compiling = {cold['total_s']:.1f} s "
+                f"({cold['hlo_instructions']:,} HLO instructions); warm cache {warm['lower_s']:.1f} + {warm['compile_s']:.1f} = {warm['total_s']:.1f} s; "
+                f"step {cold['step_ms']:.1f} ms ({args.batch / cold['step_ms'] * 1e3:,.0f} env-steps/s)",
+                flush=True,
+            )
     path = write_json("compile_time.json", {"machine": machine_info(), "rows": rows})
     print(f"wrote {path}")
 
