@@ -26,7 +26,9 @@
 #  - the learning rate decays linearly to 5e-5 over the run and the run is 20 chunks of 65,536 env
 #    steps (1,310,720): with alpha 0.9, seeds 0 / 1, lr decay at 1,048,576 steps: 93.6 / 93.9 %
 #    (2 / 6 untouched-ball time-outs); at 1,179,648 steps: 93.7 / 94.0 % (7 / 3); at 1,310,720
-#    steps: 94.6 / 97.8 % (6 / 4), seed 2: 93.7 % (4).
+#    steps: 94.6 / 97.8 % (6 / 4), seed 2: 93.7 % (4). The exploring goal rate reaches 95 % by
+#    786,432 steps and stays at 94-96 % to the end, so a longer run buys little; hidden [128, 128]
+#    (a quarter of the update arithmetic) reached only 84.9 % at seed 0 (36 untouched-ball time-outs).
 # No legal-action masks (seed 002 had none): with seed 004's masks a random policy already scores
 # ~98 % here (MOVE is never chosen with the ball), without them ~59 % (HFO's random baseline: 41 %).
 env:
