@@ -62,17 +62,13 @@ def zeros_like_shapes(tree):
     return jax.tree_util.tree_map(z, tree)
 
 
-def policy_template_shapes(trainer: Trainer, points: int, seeds: int):
-    """The ``ShapeDtypeStruct`` tree of the batched policy parameters (no compilation)."""
+def policy_template(trainer: Trainer, points: int, seeds: int):
+    """Zero-filled batched policy parameters of the right structure (no compilation)."""
     _, hp = trainer.grid()
     keys = seed_keys(0, seeds, points)
     init = jax.vmap(jax.vmap(trainer.init, (0, None, None)), (0, 0, None))
-    return jax.eval_shape(lambda k, h, e: jax.vmap(jax.vmap(trainer.policy_params))(init(k, h, e)), keys, hp, trainer.env_params)
-
-
-def policy_template(trainer: Trainer, points: int, seeds: int):
-    """Zero-filled batched policy parameters of the right structure (no compilation)."""
-    return zeros_like_shapes(policy_template_shapes(trainer, points, seeds))
+    shapes = jax.eval_shape(lambda k, h, e: jax.vmap(jax.vmap(trainer.policy_params))(init(k, h, e)), keys, hp, trainer.env_params)
+    return zeros_like_shapes(shapes)
 
 
 EVAL_COPIES = 3  # live copies of each env's state and observation during a step (old, new, reset)
@@ -116,8 +112,8 @@ class _Evaluation:
 
 
 class EvaluationAhead:
-    """The evaluation program compiled in a background thread while something else runs (the
-    training loop, whose one-device program leaves the other CPU cores idle): pass it to
+    """The evaluation program compiled in a background thread while something else runs (on an
+    accelerator, the training loop, which leaves the host's cores idle): pass it to
     :func:`evaluate_policy`, which waits for it. ``compile_s``: the thread's compile seconds;
     ``error``: what the compile raised (the evaluation then compiles as usual and raises it)."""
 
