@@ -68,10 +68,11 @@ def choose(policy: str, kickable, u):
     raise ValueError(f"policy {policy!r}: allowed {', '.join(POLICIES)}")
 
 
-def make_runner(scenario: str, policy, batch: int, chunk: int):
+def make_runner(scenario: str, policy, batch: int, chunk: int, intercept_model: str = "uniform"):
     """``policy``: a name of :data:`POLICIES`, or a function (kickable, u, ball_to_goal) -> HFO
-    action ids (ball_to_goal: the ball's distance from the centre of the goal the agents attack)."""
-    env, params = jaxsoccer.make(scenario, actions="any", action_mask=False)
+    action ids (ball_to_goal: the ball's distance from the centre of the goal the agents attack);
+    ``intercept_model``: EnvConfig's."""
+    env, params = jaxsoccer.make(scenario, actions="any", action_mask=False, intercept_model=intercept_model)
     rule = policy if callable(policy) else (lambda kickable, u, _d: choose(policy, kickable, u))
 
     def act(obs, state, key):
@@ -101,11 +102,11 @@ def make_runner(scenario: str, policy, batch: int, chunk: int):
     return init, run
 
 
-def measure(scenario: str, policy: str, trials: int = 500, batch: int = None, chunk: int = 250, seed: int = 0, max_chunks: int = 200):
+def measure(scenario: str, policy: str, trials: int = 500, batch: int = None, chunk: int = 250, seed: int = 0, max_chunks: int = 200, intercept_model: str = "uniform"):
     """Outcome shares of ``policy`` over the first trials of B games (B x K >= ``trials``)."""
     batch = batch or min(trials, 500)
     per = int(math.ceil(trials / batch))
-    init, run = make_runner(scenario, policy, batch, chunk)
+    init, run = make_runner(scenario, policy, batch, chunk, intercept_model)
     key = jax.random.PRNGKey(seed)
     k0, key = jax.random.split(key)
     carry = init(k0)
@@ -153,7 +154,8 @@ def main(argv=None):
     ap.add_argument("--scenarios", default=",".join(SCENARIOS))
     ap.add_argument("--policies", default=POLICIES)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--out", default=os.path.join(HERE, "results", "highlevel_policies"))
+    ap.add_argument("--out", default=None, help="results path without extension (default results/highlevel_policies, + _librcsc for that model)")
+    ap.add_argument("--intercept-model", default="uniform", choices=("uniform", "librcsc"), help="EnvConfig.intercept_model (the default writes the committed files)")
     args = ap.parse_args(argv)
     scen = [s.strip() for s in args.scenarios.split(",") if s.strip()]
     for s in scen:
@@ -164,16 +166,18 @@ def main(argv=None):
             ap.error(f"--policies: {p!r} is not one of {POLICIES}")
     if not 1 <= args.trials <= 100_000:
         ap.error(f"--trials {args.trials}: allowed 1..100000")
+    if args.out is None:
+        args.out = os.path.join(HERE, "results", "highlevel_policies" + ("" if args.intercept_model == "uniform" else "_" + args.intercept_model))
     results = {}
     for p in args.policies:
         for s in scen:
-            r = measure(s, p, args.trials, seed=args.seed)
+            r = measure(s, p, args.trials, seed=args.seed, intercept_model=args.intercept_model)
             results.setdefault(p, {})[s] = r
             print(
                 f"policy {p} {s}: goal {r['goal']:.1f} % (real {r['real_goal']:.1f}), OOB {r['out_of_bounds']:.1f}, time {r['out_of_time']:.1f}, captured {r['captured']:.1f} [{r['wall_s']} s]",
                 flush=True,
             )
-    doc = {"machine": jax.devices()[0].device_kind, "jax": jax.__version__, "trials": args.trials, "results": results}
+    doc = {"machine": jax.devices()[0].device_kind, "jax": jax.__version__, "trials": args.trials, "intercept_model": args.intercept_model, "results": results}
     atomic_write_text(args.out + ".json", json.dumps(doc, indent=2) + "\n")
     atomic_write_text(args.out + ".md", "# High-level policies: real HFO vs jaxsoccer (percent of trials)\n\n" + table(results) + "\n")
     print(table(results))

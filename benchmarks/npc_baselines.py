@@ -42,9 +42,9 @@ def scenario(name):
     return int(n), int(m)
 
 
-def make_game(n_off, n_def, offense_style="agent2d", defense_style="agent2d", params=None):
+def make_game(n_off, n_def, offense_style="agent2d", defense_style="agent2d", params=None, intercept_model="uniform"):
     """(layout, params, init(key) -> state, step(state, key) -> (state, status, length)) for one
-    all-scripted game with same-step autoreset."""
+    all-scripted game with same-step autoreset (``intercept_model``: EnvConfig's)."""
     cfg = EnvConfig(
         offense_agents=0,
         offense_npcs=n_off,
@@ -52,6 +52,7 @@ def make_game(n_off, n_def, offense_style="agent2d", defense_style="agent2d", pa
         defense_npcs=n_def,
         offense_team=offense_style if isinstance(offense_style, str) and "," not in offense_style else "agent2d",
         defense_team=defense_style if isinstance(defense_style, str) and "," not in defense_style else "agent2d",
+        intercept_model=intercept_model,
     )
     lay = make_layout(cfg)
     prm = EnvParams() if params is None else params
@@ -74,8 +75,8 @@ def make_game(n_off, n_def, offense_style="agent2d", defense_style="agent2d", pa
     return lay, prm, init, step
 
 
-def make_runner(n_off, n_def, batch, chunk, offense_style="agent2d", defense_style="agent2d"):
-    lay, prm, init, step = make_game(n_off, n_def, offense_style, defense_style)
+def make_runner(n_off, n_def, batch, chunk, offense_style="agent2d", defense_style="agent2d", intercept_model="uniform"):
+    lay, prm, init, step = make_game(n_off, n_def, offense_style, defense_style, intercept_model=intercept_model)
     vstep = jax.vmap(step)
 
     @jax.jit
@@ -94,11 +95,11 @@ def make_runner(n_off, n_def, batch, chunk, offense_style="agent2d", defense_sty
     return init_b, run_chunk
 
 
-def run_scenario(name, episodes, batch=None, chunk=100, seed=0, offense_style="agent2d", defense_style="agent2d", max_chunks=400, verbose=True):
+def run_scenario(name, episodes, batch=None, chunk=100, seed=0, offense_style="agent2d", defense_style="agent2d", max_chunks=400, verbose=True, intercept_model="uniform"):
     n_off, n_def = scenario(name)
     batch = batch or min(episodes, 1000)
     per = int(math.ceil(episodes / batch))
-    init_b, run_chunk = make_runner(n_off, n_def, batch, chunk, offense_style, defense_style)
+    init_b, run_chunk = make_runner(n_off, n_def, batch, chunk, offense_style, defense_style, intercept_model)
     key = jax.random.PRNGKey(seed)
     k0, key = jax.random.split(key)
     states = init_b(k0)
@@ -229,6 +230,9 @@ def main(argv=None):
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--quick", action="store_true", help="200 episodes, no step-cost measurement")
     ap.add_argument("--no-write", action="store_true")
+    ap.add_argument(
+        "--intercept-model", default="uniform", choices=("uniform", "librcsc"), help="EnvConfig.intercept_model; anything but the default only prints (no write)"
+    )
     ap.add_argument("--cost", action="store_true", help="also measure the batched NPC step cost (2v2, batch 1024)")
     ap.add_argument("--cost-only", action="store_true", help="only measure the step cost and update it in results/npc.json")
     a = ap.parse_args(argv)
@@ -254,7 +258,7 @@ def main(argv=None):
 
     res = {}
     for name in a.scenarios.split(","):
-        res[name] = run_scenario(name, eps, a.batch, seed=a.seed)
+        res[name] = run_scenario(name, eps, a.batch, seed=a.seed, intercept_model=a.intercept_model)
     print()
     print(f"{'scenario':>8} {'jaxsoccer goal %':>22} {'real agent2d %':>15} {'gap':>6}  captured  oob   time  length")
     for name, r in res.items():
@@ -286,7 +290,7 @@ def main(argv=None):
     if a.cost:
         payload["step_cost"] = step_cost()
         print("step cost (2v2, batch 1024):", {k: f"{v['games_per_s']:,.0f} games/s" for k, v in payload["step_cost"].items()})
-    if not a.no_write and not a.quick:
+    if not a.no_write and not a.quick and a.intercept_model == "uniform":
         print("wrote", write_json("npc.json", payload))
 
 

@@ -128,6 +128,28 @@ def test_reach_table_orders_players():
     assert int(self_min) == r[0] and int(mate_min) == 0 and int(opp_min) == min(r[2], r[3])
 
 
+def test_librcsc_intercept_model_is_cautious_about_self_and_generous_about_others():
+    """EnvConfig.intercept_model = 'librcsc': a ball rolling away just ahead of a chasing player
+    (closing speed small, so the control-area margin costs whole cycles; here 5 cycles instead of
+    4, the threshold of MOVE's near-goal tackle): the player's estimate of
+    itself needs more cycles than the uniform 1.03 m model says and more than its teammate's
+    estimate of it (the whole 1.085 m kickable area); the default keeps one estimate."""
+    uni = layout(2, 1)
+    lib = make_layout(EnvConfig(offense_agents=0, offense_npcs=2, defense_agents=0, defense_npcs=1, intercept_model="librcsc"))
+    pos = [[10.0, 0.0], [-20.0, 10.0], [52.5, 0.0]]
+    w = world(uni, pos, [11.5, 0.0], ball_vel=(1.0, 0.0), body=[0.0, 0.0, np.pi], vel=[[0.5, 0.0], [0.0, 0.0], [0.0, 0.0]])
+    cu = jax.jit(lambda w: ctx_of(uni, w))(w)
+    cl = jax.jit(lambda w: ctx_of(lib, w))(w)
+    np.testing.assert_array_equal(np.asarray(cu.reach), np.asarray(cu.reach_other))
+    self_u, self_l, other_l = int(cu.reach[0]), int(cl.reach[0]), int(cl.reach_other[0])
+    assert 1 <= other_l <= self_u < self_l < sk.K_REACH, (other_l, self_u, self_l)
+    # i's team_reach reads its own cautious estimate and its teammate's generous one
+    s, m, _ = jax.jit(lambda w: sk.team_reach(ctx_of(lib, w), 1))(w)
+    assert int(m) == other_l and int(s) == int(cl.reach[1])
+    with pytest.raises(ValueError, match="intercept_model = 'agent2d' is not allowed; choose one of 'uniform', 'librcsc'"):
+        EnvConfig(intercept_model="agent2d")
+
+
 # ------------------------------------------------------------------------------------ smart_kick
 
 

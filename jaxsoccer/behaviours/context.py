@@ -159,9 +159,13 @@ def _frame(world: ph.World, path, s: float) -> Frame:
 class SkillContext:
     """Everything a behaviour needs for one game and one cycle (a pytree; static slot tuples).
 
-    Per-player arrays are (P,) in slot order. ``reach`` is the intercept-table estimate (cycles a
-    player needs to control the free-rolling ball, ``K_REACH`` when not within the horizon) and
-    ``reach_pt`` the ball position there (world frame; only ball positions on the pitch count).
+    Per-player arrays are (P,) in slot order. ``reach`` is the intercept-table estimate each
+    player makes of itself (cycles it needs to control the free-rolling ball, ``K_REACH`` when not
+    within the horizon; librcsc's ``SelfInterceptV13``) and ``reach_pt`` the ball position
+    there (world frame; only ball positions on the pitch count); ``reach_other`` is the estimate
+    the other players make of it (librcsc's ``PlayerIntercept``). Both are one estimate under the
+    default ``EnvConfig.intercept_model = 'uniform'``; ``'librcsc'`` gives them librcsc's margins
+    (:func:`reach_radii`).
     ``kickable`` is HFO's 1.03 m test, ``srv_kickable`` the server's kickable area. ``memory`` is
     EnvState.npc_memory.
     """
@@ -185,6 +189,7 @@ class SkillContext:
     srv_kickable: jax.Array
     frozen: jax.Array
     reach: jax.Array
+    reach_other: jax.Array
     reach_pt: jax.Array
     memory: jax.Array
     offense_slots: Tuple[int, ...] = struct.field(pytree_node=False, default=())
@@ -248,13 +253,22 @@ def make_context(world: ph.World, params, layout, memory=None, dense: bool = Fal
     kin = Kin.create(world.pos, world.vel, world.body, acc, decay, inertia, back_ok=goalie_a)
     own_pts = path[:, None, :] * side[None, :, None].astype(dt)  # (K, P, 2) in each player's own frame
     in_own_pen = (own_pts[..., 0] <= -PEN_X) & (jnp.abs(own_pts[..., 1]) <= PEN_HW)
-    radius = jnp.where(goalie_a[None, :] & in_own_pen, catch_reach(pp), (kick_area - HFO_KICK_BUFFER)[None, :])
-    ok = reach_ok(kin, path[:, None, :], jnp.arange(K_REACH, dtype=dt)[:, None], radius)  # (K, P)
+    in_pen = goalie_a[None, :] & in_own_pen
     # only ball positions on the pitch count (a ball over a line has left play: goal / out)
     on_pitch = (jnp.abs(path[:, 0]) <= field.HALF_LENGTH) & (jnp.abs(path[:, 1]) <= field.HALF_WIDTH)
     on_pitch = jnp.cumprod(on_pitch.astype(jnp.int32)) > 0  # once out, out (straight path)
-    ok = ok & world.enabled[None, :] & on_pitch[:, None]
-    reach = jnp.where(jnp.any(ok, 0), jnp.argmax(ok, 0), K_REACH).astype(jnp.int32)
+    cycles = jnp.arange(K_REACH, dtype=dt)[:, None]
+
+    def first_reach(radius, **model):
+        ok = reach_ok(kin, path[:, None, :], cycles, radius, **model) & world.enabled[None, :] & on_pitch[:, None]  # (K, P)
+        return jnp.where(jnp.any(ok, 0), jnp.argmax(ok, 0), K_REACH).astype(jnp.int32)
+
+    if getattr(layout, "intercept_model", "uniform") == "librcsc":
+        r_self, r_other = reach_radii(pp, kick_area, in_pen)
+        reach = first_reach(r_self)
+        reach_other = first_reach(r_other, max_turns=OTHER_MAX_TURNS, back_within=OTHER_BACK_WITHIN)
+    else:  # one estimate for everybody: HFO's kickable distance, the goalie's catch reach in its area
+        reach = reach_other = first_reach(jnp.where(in_pen, catch_reach(pp), (kick_area - HFO_KICK_BUFFER)[None, :]))
     reach_pt = path[jnp.minimum(reach, K_REACH - 1)]
     mem = jnp.zeros((P, MEMORY_WIDTH), dt) if memory is None else memory
     return SkillContext(
@@ -277,6 +291,7 @@ def make_context(world: ph.World, params, layout, memory=None, dense: bool = Fal
         srv_kickable=srv_kick,
         frozen=frozen,
         reach=reach,
+        reach_other=reach_other,
         reach_pt=reach_pt,
         memory=mem,
         offense_slots=tuple(layout.offense_slots),
@@ -293,9 +308,41 @@ def hfo_kickable_distance(pp, num_players: int, dtype=jnp.float32):
     return ph.kickable_area(pp, num_players, dtype) - HFO_KICK_BUFFER
 
 
+def catch_area(pp):
+    """The server's catchable area as librcsc measures it: the catch rectangle's diagonal (m)."""
+    return jnp.sqrt(pp.catchable_area_l**2 + (pp.catchable_area_w / 2) ** 2)
+
+
 def catch_reach(pp):
     """Distance (m) at which the scripted goalie catches: the catch area's diagonal minus 0.05."""
-    return jnp.sqrt(pp.catchable_area_l**2 + (pp.catchable_area_w / 2) ** 2) - 0.05
+    return catch_area(pp) - 0.05
+
+
+# librcsc SelfInterceptV13's margins inside the control area (kickable or catchable) by cycle:
+# one step 0.075 (predictOneDashAdjust), short steps 0.15 (control_area_buf, cycles 2-5), long
+# steps 0.225 (canReachAfterDash: the larger of control_area - 0.225 and control_area - 0.2 - noise)
+SELF_BUFFER_ONE, SELF_BUFFER_SHORT, SELF_BUFFER_LONG, SHORT_STEPS = 0.075, 0.15, 0.225, 5
+# librcsc PlayerIntercept (the estimate of every other player): at most one turn, and within 5 m
+# of the ball a target behind the body counts as reachable by back dashes
+OTHER_MAX_TURNS, OTHER_BACK_WITHIN = 1, 5.0
+
+
+def reach_radii(pp, kick_area, goalie_in_pen):
+    """(self radius (K, P), other radius (K, P)) of the intercept table: how close to the ball's
+    predicted position at cycle k a player must get to count as reaching it.
+
+    librcsc estimates the agent's own interception cautiously (``SelfInterceptV13``: the control
+    area less 0.075 m for one dash, 0.15 m for cycles 2-5 and 0.225 m from cycle 6) and everybody
+    else's generously (``PlayerIntercept``: the whole control area). The control area is the
+    kickable area (1.085 m), or the catchable area (1.30 m) for a goalie in the penalty area it
+    defends. Cycle 0 keeps the current-state tests: HFO's kickable distance (1.03 m) for the
+    self, the goalie's catch reach (1.25 m) in its area."""
+    k = jnp.arange(K_REACH)[:, None]
+    dt = kick_area.dtype
+    buf = jnp.where(k == 1, SELF_BUFFER_ONE, jnp.where(k <= SHORT_STEPS, SELF_BUFFER_SHORT, SELF_BUFFER_LONG)).astype(dt)
+    area = jnp.where(goalie_in_pen, catch_area(pp), kick_area[None, :])
+    now = jnp.where(goalie_in_pen, catch_reach(pp), (kick_area - HFO_KICK_BUFFER)[None, :])
+    return jnp.where(k == 0, now, area - buf), jnp.where(k == 0, now, area)
 
 
 # ------------------------------------------------------------------------------------ kinematics
@@ -331,7 +378,7 @@ def dash_dist(acc, decay, m):
     return acc / (1.0 - decay) * (m - decay * (1.0 - decay**m) / (1.0 - decay))
 
 
-def reach_ok(kin: Kin, pts, n, radius, extra=0.0):
+def reach_ok(kin: Kin, pts, n, radius, extra=0.0, max_turns: int = 3, back_within: float = 0.0):
     """Can each player get within ``radius`` of the point ``pts`` within ``n`` cycles?
 
     ``pts`` (..., 2) broadcast against the player axis: pass (..., 1, 2) or (..., Q, 2); ``n``
@@ -341,7 +388,10 @@ def reach_ok(kin: Kin, pts, n, radius, extra=0.0):
     to the point; turns = 0 if the body already points within max(12 deg, asin(r / d)) of it (or
     of its reverse where back dashes are allowed), 1 if within the first turn's inertia limit
     180 / (1 + inertia |v|), 2 if within that plus the second turn's limit (at speed |v| decay),
-    else 3. (Written component-wise: reductions over a size-2 axis break XLA's CPU fusion.)
+    else 3. ``max_turns`` (static) caps that count (librcsc's estimate of other players turns at
+    most once); within ``back_within`` metres of the point every player may dash backwards
+    instead of turning (librcsc's other players within 5 m). (Written component-wise: reductions
+    over a size-2 axis break XLA's CPU fusion.)
     """
     n = jnp.asarray(n, kin.pos.dtype)
     m = n + extra
@@ -354,10 +404,11 @@ def reach_ok(kin: Kin, pts, n, radius, extra=0.0):
     dot = rx * kin.ub[:, 0] + ry * kin.ub[:, 1]
     need = dist - radius
     lim = jnp.minimum(COS12 * dist, jnp.sqrt(jnp.maximum(d2 - radius * radius, 0.0)))
-    no_turn = (dot >= lim) | (kin.back_ok & (-dot >= lim))
+    back = kin.back_ok | (dist < back_within) if back_within > 0.0 else kin.back_ok
+    no_turn = (dot >= lim) | (back & (-dot >= lim))
     one_turn = dot >= dist * kin.cos_mt
     two_turn = dot >= dist * kin.cos_mt2
-    dd = lambda k: dash_dist(kin.acc, kin.decay, m - k)
+    dd = lambda k: dash_dist(kin.acc, kin.decay, m - min(k, max_turns))
     avail = jnp.where(no_turn, dd(0.0), jnp.where(one_turn, dd(1.0), jnp.where(two_turn, dd(2.0), dd(3.0))))
     return (need <= avail) & (m >= 0)
 

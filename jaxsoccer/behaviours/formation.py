@@ -109,7 +109,8 @@ def formation_home(ctx, i):
     clipped into the HFO area; offense homes at most at the offside line - 1 m."""
     w = ctx.world
     dt = w.pos.dtype
-    kmin = jnp.min(jnp.where(w.enabled, ctx.reach, K_REACH))
+    others = w.enabled & (jnp.arange(ctx.num_players) != i)
+    kmin = jnp.minimum(ctx.reach[i], jnp.min(jnp.where(others, ctx.reach_other, K_REACH)))
     ref = ball_path(w.ball_pos, w.ball_vel, jnp.minimum(kmin, K_REACH - 1), ctx.pp.ball_decay)
     team = (ctx.side[i] < 0).astype(jnp.int32)
     c = jnp.asarray(_FORMATION, dt)[team, jnp.clip(ctx.unum[i], 0, 11)]
@@ -151,8 +152,8 @@ def normal_dash_power(ctx, i):
     opps = (ctx.side != ctx.side[i]) & w.enabled
     mate_ball = jnp.any(mates & ctx.kickable) & (ctx.ball_dist[i] < 20.0)
     offside = x > their_defense_line(ctx, i)
-    opp_min = jnp.min(jnp.where(opps, ctx.reach, K_REACH))
-    mate_min = jnp.min(jnp.where(mates, ctx.reach, K_REACH))
+    opp_min = jnp.min(jnp.where(opps, ctx.reach_other, K_REACH))
+    mate_min = jnp.min(jnp.where(mates, ctx.reach_other, K_REACH))
     ahead = (bx > 25.0) & (bx > x + 10.0) & (ctx.reach[i] < opp_min - 6) & (mate_min < opp_min - 6)
     full = pp.max_dash_power
     return first_value(

@@ -70,13 +70,14 @@ def intercept(ctx, i, thr=0.5, power=None):
 
 
 def team_reach(ctx, i):
-    """(self_min, mate_min, opp_min): intercept-table cycles of player i, its fastest teammate and
-    the fastest opponent (``K_REACH`` when nobody)."""
+    """(self_min, mate_min, opp_min): intercept-table cycles of player i (its own cautious
+    estimate), its fastest teammate and the fastest opponent (i's estimates of them), ``K_REACH``
+    when nobody."""
     P = ctx.num_players
     idx = jnp.arange(P)
     same = ctx.side == ctx.side[i]
     en = ctx.world.enabled
-    r = ctx.reach
+    r = ctx.reach_other
     mate = jnp.min(jnp.where(same & (idx != i) & en, r, K_REACH))
     opp = jnp.min(jnp.where(~same & en, r, K_REACH))
-    return r[i], mate, opp
+    return ctx.reach[i], mate, opp

@@ -94,6 +94,13 @@ class EnvConfig:
     # the scripted agent2d attacker's shot gate: 'none' (agent2d's rule) or a shot-gate hook
     # registered by name (game.shot_gate; its parameters in EnvParams.shot_gate_params)
     shot_gate: str = "none"
+    # the scripted players' and the agents' intercept table (behaviours.context): 'uniform' (one
+    # estimate of every player's reach, HFO's kickable distance 1.03 m) or 'librcsc' (librcsc's two:
+    # a player's cautious estimate of itself, SelfInterceptV13's control-area margins, and its
+    # generous one of the others, PlayerIntercept's whole control area, at most one turn, back
+    # dashes within 5 m). Opt-in: it moves policy d's 1v0 goals towards the real server's
+    # (README, fidelity) but the scripted 2v2 further from real agent2d's.
+    intercept_model: str = "uniform"
 
     def __post_init__(self):
         for fld in dataclasses.fields(self):
@@ -133,6 +140,7 @@ class EnvConfig:
         if not self.fullstate:
             raise ValueError("EnvConfig.fullstate = False (noisy perception) is not implemented; only HFO's --fullstate perception is")
         _choice("rng", self.rng, ("fast", "threefry"))
+        _choice("intercept_model", self.intercept_model, ("uniform", "librcsc"))
         if self.collision_iters < 1:
             raise ValueError(f"EnvConfig.collision_iters = {self.collision_iters} must be >= 1")
         if not isinstance(self.action_repeat, (int, np.integer)) or isinstance(self.action_repeat, bool) or self.action_repeat < 1:
@@ -166,6 +174,7 @@ class Layout:
     offense_slots: Tuple[int, ...]
     defense_slots: Tuple[int, ...]
     goalie_slot: int  # -1 when there is no defense
+    intercept_model: str = "uniform"  # EnvConfig.intercept_model
 
     @property
     def num_players(self) -> int:
@@ -208,6 +217,7 @@ def make_layout(cfg: EnvConfig) -> Layout:
         offense_slots=tuple(range(n_off)),
         defense_slots=tuple(range(n_off, n_off + n_def)),
         goalie_slot=n_off + def_sorted.index(1) if 1 in def_sorted else -1,
+        intercept_model=cfg.intercept_model,
     )
 
 
