@@ -102,7 +102,9 @@ def make_runner(scenario: str, policy, batch: int, chunk: int, intercept_model: 
     return init, run
 
 
-def measure(scenario: str, policy: str, trials: int = 500, batch: int = None, chunk: int = 250, seed: int = 0, max_chunks: int = 200, intercept_model: str = "uniform"):
+def measure(
+    scenario: str, policy: str, trials: int = 500, batch: int = None, chunk: int = 250, seed: int = 0, max_chunks: int = 200, intercept_model: str = "uniform"
+):
     """Outcome shares of ``policy`` over the first trials of B games (B x K >= ``trials``)."""
     batch = batch or min(trials, 500)
     per = int(math.ceil(trials / batch))
@@ -155,7 +157,9 @@ def main(argv=None):
     ap.add_argument("--policies", default=POLICIES)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default=None, help="results path without extension (default results/highlevel_policies, + _librcsc for that model)")
-    ap.add_argument("--intercept-model", default="uniform", choices=("uniform", "librcsc"), help="EnvConfig.intercept_model (the default writes the committed files)")
+    ap.add_argument(
+        "--intercept-model", default="uniform", choices=("uniform", "librcsc"), help="EnvConfig.intercept_model (the default writes the committed files)"
+    )
     args = ap.parse_args(argv)
     scen = [s.strip() for s in args.scenarios.split(",") if s.strip()]
     for s in scen:

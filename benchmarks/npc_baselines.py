@@ -95,7 +95,9 @@ def make_runner(n_off, n_def, batch, chunk, offense_style="agent2d", defense_sty
     return init_b, run_chunk
 
 
-def run_scenario(name, episodes, batch=None, chunk=100, seed=0, offense_style="agent2d", defense_style="agent2d", max_chunks=400, verbose=True, intercept_model="uniform"):
+def run_scenario(
+    name, episodes, batch=None, chunk=100, seed=0, offense_style="agent2d", defense_style="agent2d", max_chunks=400, verbose=True, intercept_model="uniform"
+):
     n_off, n_def = scenario(name)
     batch = batch or min(episodes, 1000)
     per = int(math.ceil(episodes / batch))
@@ -231,7 +233,10 @@ def main(argv=None):
     ap.add_argument("--quick", action="store_true", help="200 episodes, no step-cost measurement")
     ap.add_argument("--no-write", action="store_true")
     ap.add_argument(
-        "--intercept-model", default="uniform", choices=("uniform", "librcsc"), help="EnvConfig.intercept_model; anything but the default only prints (no write)"
+        "--intercept-model",
+        default="uniform",
+        choices=("uniform", "librcsc"),
+        help="EnvConfig.intercept_model; anything but the default only prints (no write)",
     )
     ap.add_argument("--cost", action="store_true", help="also measure the batched NPC step cost (2v2, batch 1024)")
     ap.add_argument("--cost-only", action="store_true", help="only measure the step cost and update it in results/npc.json")
