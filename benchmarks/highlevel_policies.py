@@ -183,7 +183,8 @@ def main(argv=None):
             )
     doc = {"machine": jax.devices()[0].device_kind, "jax": jax.__version__, "trials": args.trials, "intercept_model": args.intercept_model, "results": results}
     atomic_write_text(args.out + ".json", json.dumps(doc, indent=2) + "\n")
-    atomic_write_text(args.out + ".md", "# High-level policies: real HFO vs jaxsoccer (percent of trials)\n\n" + table(results) + "\n")
+    model = "" if args.intercept_model == "uniform" else f", intercept_model {args.intercept_model}"
+    atomic_write_text(args.out + ".md", f"# High-level policies: real HFO vs jaxsoccer (percent of trials{model})\n\n" + table(results) + "\n")
     print(table(results))
 
 

@@ -15,7 +15,7 @@ TOLERANCE = 5.0  # points
 KNOWN_GAPS = {
     ("b", "1v0"): "goal 54.2 vs 48.2",
     ("d", "1v0"): "goal 29.0 vs 12.2, out of time 71 vs 87: the near-goal tackles score less often",
-    ("d", "1v1"): "goal 21.6 vs 1.2: the goalie captures the held / dribbled ball",
+    ("d", "1v1"): "goal 21.6 vs 1.2: the goalie captures the held ball or tackles it away (out of bounds 19 %)",
     ("e", "1v0"): "goal 12.0 vs 4.6",
 }
 

@@ -265,6 +265,20 @@ def test_goalie_catches_rolling_ball():
     assert caught
 
 
+def test_goalie_tackles_a_held_ball_out_of_catch_reach_and_catches_within_it():
+    """HFO's Bhv_GoalieChaseBall starts with agent2d's Bhv_BasicTackle(0.8): the attacker holds
+    the ball 5 m in front of the goal, 1.4 m from the goalie facing it (tackle success 0.88, the
+    catch reach 1.25 m): tackle, in a direction away from the goal; at 1.2 m: catch."""
+    lay = layout(1, 1)
+    cmd_of = jax.jit(lambda w: sk.goalie(ctx_of(lay, w), 1))
+    w = world(lay, [[47.0, 0.0], [49.0, 0.0]], [47.6, 0.0], body=[0.0, np.pi])
+    c = cmd_of(w)
+    assert int(c.kind) == ph.TACKLE, int(c.kind)
+    assert abs(float(c.angle)) <= 90.0  # relative to the body, which faces away from the goal
+    w = world(lay, [[47.0, 0.0], [48.8, 0.0]], [47.6, 0.0], body=[0.0, np.pi])
+    assert int(cmd_of(w).kind) == ph.CATCH
+
+
 def test_goalie_positions_between_ball_and_goal():
     lay = layout(1, 1)
     w = world(lay, [[20.0, -20.0], [52.5, 0.0]], [21.0, -20.0], body=[0.0, 3.0])

@@ -6,7 +6,7 @@ from __future__ import annotations
 import jax.numpy as jnp
 
 from jaxsoccer.behaviours.context import K_REACH, PEN_HW, PEN_X, catch_reach, cmd_none, first_of, select
-from jaxsoccer.behaviours.high_level import ball_to_own_goal, catch
+from jaxsoccer.behaviours.high_level import ball_to_own_goal, basic_tackle, catch
 from jaxsoccer.behaviours.kicking import smart_kick
 from jaxsoccer.behaviours.movement import dash_signed, go_to, intercept, team_reach, turn_cmd
 from jaxsoccer.sim import field
@@ -16,6 +16,7 @@ from jaxsoccer.sim.vecmath import deg2rad, polar, safe_norm, wrap_angle
 GOALIE_LINE_X = -49.8
 GOALIE_APEX_X = -59.5
 GOALIE_Y_MAX = field.GOAL_HALF_WIDTH - 0.5
+GOALIE_TACKLE_PROB = 0.8  # Bhv_GoalieChaseBall's Bhv_BasicTackle( 0.8, 90.0 )
 # ------------------------------------------------------------------------------------ goalie
 
 
@@ -74,7 +75,10 @@ def goalie(ctx, i):
     a teammate can kick it or an opponent reaches it >= 3 cycles sooner), when a shot is heading
     into the goal and we reach it first, or when our interception point is inside the penalty area
     and we are not slower than the opponents by >= 2 cycles (all only when the intercept table has
-    a reachable point on the pitch); (4) else the basic position."""
+    a reachable point on the pitch); the chase starts as HFO's ``Bhv_GoalieChaseBall::execute``
+    does, with agent2d's ``Bhv_BasicTackle(0.8)`` (an attacker holding the ball in front of the
+    goalie, out of catch reach, is tackled away; the spec's summary in 7.3 leaves it out); (4)
+    else the basic position."""
     fr = ctx.frame(i)
     pp = ctx.pp
     w = ctx.world
@@ -97,4 +101,6 @@ def goalie(ctx, i):
     clear = smart_kick(ctx, i, clear_tgt, pp.ball_speed_max, 0.5 * pp.ball_speed_max, 1)
     thr = jnp.clip(0.04 * ctx.ball_dist[i], 0.3, 1.0)
     pos_cmd = goalie_move(ctx, i, goalie_position(ctx, i), thr)
-    return first_of([(can_catch, catch_cmd), (ctx.kickable[i], clear), (chase, intercept(ctx, i))], pos_cmd)
+    tk = basic_tackle(ctx, i, GOALIE_TACKLE_PROB)
+    chase_cmd = select(tk.needed & tk.ok, tk.cmd, intercept(ctx, i))
+    return first_of([(can_catch, catch_cmd), (ctx.kickable[i], clear), (chase, chase_cmd)], pos_cmd)

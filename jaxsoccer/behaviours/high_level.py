@@ -207,17 +207,37 @@ class MoveParts(NamedTuple):
     power: jax.Array  # the dash power of go_to home (the normal dash power by default)
 
 
-def move_parts(ctx, i, home_world=None, power=None, tackle_prob=TACKLE_PROB_MOVE) -> MoveParts:
-    """:func:`move`'s conditions and branch commands (see :class:`MoveParts`)."""
+class TackleParts(NamedTuple):
+    """agent2d's ``Bhv_BasicTackle``: whether its situation calls for a tackle, whether the tackle
+    is good enough (probability >= the threshold and a direction found), and the command."""
+
+    needed: jax.Array
+    ok: jax.Array
+    cmd: BodyCmd
+
+
+def basic_tackle(ctx, i, tackle_prob=TACKLE_PROB_MOVE) -> TackleParts:
+    """agent2d's ``Bhv_BasicTackle`` (MOVE's first step, and the goalie's chase; spec 4.3): needed
+    when an opponent can kick the ball, the ball is heading into the own goal, an opponent
+    reaches the ball >= 3 cycles before us and our teammates, or self_min >= 5 with the ball
+    within 10 m of the opponents' goal and the body facing it within 45 degrees; the direction
+    by :func:`tackle_v12`, sent as a foul where :func:`tackle_or_foul_prob` says so."""
     fr, p, v, body = own_state(ctx, i)
-    pp = ctx.pp
     self_min, mate_min, opp_min = team_reach(ctx, i)
     prob, foul = tackle_or_foul_prob(ctx, i)
     _, tdir, found = tackle_v12(ctx, i, prob)
     goal = jnp.asarray([GOAL_X, 0.0], p.dtype)
     near_goal = (self_min >= 5) & (safe_norm(fr.ball_pos - goal) < 10.0) & (jnp.abs(wrap_angle(vec_angle(goal - p) - body)) < deg2rad(45.0))
-    needed = opponent_kickable(ctx, i) | ball_to_own_goal(fr, pp.ball_decay) | (opp_min + 3 <= jnp.minimum(self_min, mate_min)) | near_goal
-    tackle_ok = (prob >= tackle_prob) & found
+    needed = opponent_kickable(ctx, i) | ball_to_own_goal(fr, ctx.pp.ball_decay) | (opp_min + 3 <= jnp.minimum(self_min, mate_min)) | near_goal
+    return TackleParts(needed, (prob >= tackle_prob) & found, cmd_tackle(tdir, True, foul))
+
+
+def move_parts(ctx, i, home_world=None, power=None, tackle_prob=TACKLE_PROB_MOVE) -> MoveParts:
+    """:func:`move`'s conditions and branch commands (see :class:`MoveParts`)."""
+    fr, p, v, body = own_state(ctx, i)
+    self_min, mate_min, opp_min = team_reach(ctx, i)
+    tk = basic_tackle(ctx, i, tackle_prob)
+    needed, tackle_ok = tk.needed, tk.ok
     same = (ctx.side == ctx.side[i]) & (jnp.arange(ctx.num_players) != i) & ctx.world.enabled
     mate_kick = jnp.any(same & ctx.kickable)
     do_icpt = ~mate_kick & ((self_min <= 3) | ((self_min <= mate_min) & (self_min < opp_min + 3)))
@@ -232,4 +252,4 @@ def move_parts(ctx, i, home_world=None, power=None, tackle_prob=TACKLE_PROB_MOVE
     face_ang = wrap_angle(vec_angle(fr.ball_pos - (p + v)) - body)
     face = turn_cmd(ctx, i, face_ang, jnp.abs(face_ang) >= deg2rad(1.0))
     pos_cmd = select(g.ok, g, face)
-    return MoveParts(needed, tackle_ok, needed & tackle_ok, do_icpt, ~g.ok, cmd_tackle(tdir, True, foul), icpt, pos_cmd, face, jnp.asarray(power, p.dtype))
+    return MoveParts(needed, tackle_ok, needed & tackle_ok, do_icpt, ~g.ok, tk.cmd, icpt, pos_cmd, face, jnp.asarray(power, p.dtype))
