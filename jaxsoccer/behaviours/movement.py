@@ -70,9 +70,10 @@ def intercept(ctx, i, thr=0.5, power=None):
 
 
 def team_reach(ctx, i):
-    """(self_min, mate_min, opp_min): intercept-table cycles of player i (its own cautious
-    estimate), its fastest teammate and the fastest opponent (i's estimates of them), ``K_REACH``
-    when nobody."""
+    """(self_min, mate_min, opp_min): intercept-table cycles of player i (its estimate of itself,
+    ``ctx.reach``), its fastest teammate and the fastest opponent (its estimates of others,
+    ``ctx.reach_other``; the same table unless ``intercept_model='librcsc'``), ``K_REACH`` when
+    nobody."""
     P = ctx.num_players
     idx = jnp.arange(P)
     same = ctx.side == ctx.side[i]
