@@ -5,7 +5,10 @@ For each scenario, two fresh processes share one new, empty cache directory:
 * ``cold``: ``jax.jit(jax.vmap(env.step))`` lowered (tracing the Python into a jaxpr and MLIR)
   and compiled by XLA, with nothing in the cache (the compiled program is then stored in it);
 * ``warm``: the same program in a second process, whose XLA compile is a cache load. The
-  tracing is not cached by JAX: a warm process pays it again.
+  tracing is not cached by JAX: a warm process pays it again;
+* ``cold_trace_cache`` / ``warm_trace_cache``: the same two processes with jaxsoccer's trace
+  cache on too (:mod:`jaxsoccer.util.trace_cache`, as in the CLIs): the first traces, exports
+  and stores the program, the second loads it and skips the tracing.
 
 Rows give the lowering and compile seconds of each, their total, the post-optimisation HLO
 instruction count (the program's size, which XLA's compile time follows) and the compiled step's
@@ -29,8 +32,9 @@ import tempfile
 SCENARIOS = "1v0,1v1,2v2,3v3,4v5"
 
 
-def _child(scenario, B, cache, level):
-    """Runs in a fresh process with the cache at ``cache``: lower and compile one step."""
+def _child(scenario, B, cache, level, traces):
+    """Runs in a fresh process with the cache at ``cache``: lower and compile one step (with the
+    trace cache on where ``traces``)."""
     import time
 
     os.environ["JAXSOCCER_CPU_DEVICES"] = "1"
@@ -39,15 +43,22 @@ def _child(scenario, B, cache, level):
     jax.config.update("jax_compilation_cache_dir", cache)
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
     import jaxsoccer
+    from jaxsoccer.util import trace_cache
 
     env, params = jaxsoccer.make(scenario)
     keys = jax.random.split(jax.random.PRNGKey(0), B)
     _, states = jax.vmap(lambda k: env.reset(k, params))(keys)
     actions = jax.vmap(lambda k: env.action_space(params).sample(k))(keys)
     opts = {} if level == "default" else {"xla_backend_optimization_level": int(level)}
-    step = jax.jit(jax.vmap(env.step, in_axes=(0, 0, 0, None)), compiler_options=opts)
+    batched = jax.vmap(env.step, in_axes=(0, 0, 0, None))
+    args = (keys, states, actions, params)
     t0 = time.perf_counter()
-    lowered = step.lower(keys, states, actions, params)
+    if traces:
+        trace_cache.enable(os.path.join(cache, trace_cache.SUBDIR))
+        step = trace_cache.jit(batched, args, key=f"benchmarks.compile_time|make({scenario!r}).step, vmapped", compiler_options=opts)
+    else:
+        step = jax.jit(batched, compiler_options=opts)
+    lowered = step.lower(*args)
     t1 = time.perf_counter()
     compiled = lowered.compile()
     t2 = time.perf_counter()
@@ -62,8 +73,9 @@ def _child(scenario, B, cache, level):
     print(json.dumps({"lower_s": t1 - t0, "compile_s": t2 - t1, "total_s": t2 - t0, "hlo_instructions": hlo, "step_ms": run_ms}))
 
 
-def _run(scenario, B, cache, level):
+def _run(scenario, B, cache, level, traces=False):
     cmd = [sys.executable, "-m", "benchmarks.compile_time", "--child", scenario, "--batch", str(B), "--cache", cache, "--level", level]
+    cmd += ["--traces"] if traces else []
     out = subprocess.run(cmd, capture_output=True, text=True, check=True).stdout
     return json.loads(out.strip().splitlines()[-1])
 
@@ -76,6 +88,7 @@ def main(argv=None):
     ap.add_argument("--child", help=argparse.SUPPRESS)
     ap.add_argument("--level", default="default", help=argparse.SUPPRESS)
     ap.add_argument("--cache", help=argparse.SUPPRESS)
+    ap.add_argument("--traces", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args.batch < 1:
         ap.error(f"--batch {args.batch}: must be a positive number of games")
@@ -84,7 +97,7 @@ def main(argv=None):
     if bad or not levels:
         ap.error(f"--opt-levels {args.opt_levels!r}: expected a comma-separated list of default, 0, 1, 2, 3")
     if args.child:
-        return _child(args.child, args.batch, args.cache, args.level)
+        return _child(args.child, args.batch, args.cache, args.level, args.traces)
 
     from benchmarks.common import machine_info, write_json
 
@@ -94,11 +107,25 @@ def main(argv=None):
             with tempfile.TemporaryDirectory(prefix="jaxsoccer-cache-") as cache:
                 cold = _run(scenario, args.batch, cache, level)
                 warm = _run(scenario, args.batch, cache, level)
-            rows.append({"scenario": scenario, "batch": args.batch, "opt_level": level, "cold": cold, "warm": warm})
+            with tempfile.TemporaryDirectory(prefix="jaxsoccer-cache-") as cache:
+                cold_t = _run(scenario, args.batch, cache, level, traces=True)
+                warm_t = _run(scenario, args.batch, cache, level, traces=True)
+            rows.append(
+                {
+                    "scenario": scenario,
+                    "batch": args.batch,
+                    "opt_level": level,
+                    "cold": cold,
+                    "warm": warm,
+                    "cold_trace_cache": cold_t,
+                    "warm_trace_cache": warm_t,
+                }
+            )
             print(
                 f"{scenario} (opt level {level}): cold {cold['lower_s']:.1f} s lowering + {cold['compile_s']:.1f} s compiling = {cold['total_s']:.1f} s "
-                f"({cold['hlo_instructions']:,} HLO instructions); warm cache {warm['lower_s']:.1f} + {warm['compile_s']:.1f} = {warm['total_s']:.1f} s; "
-                f"step {cold['step_ms']:.1f} ms ({args.batch / cold['step_ms'] * 1e3:,.0f} env-steps/s)",
+                f"({cold['hlo_instructions']:,} HLO instructions); warm compilation cache {warm['lower_s']:.1f} + {warm['compile_s']:.1f} = {warm['total_s']:.1f} s; "
+                f"with the trace cache: cold {cold_t['total_s']:.1f} s, warm {warm_t['lower_s']:.1f} + {warm_t['compile_s']:.1f} = {warm_t['total_s']:.1f} s; "
+                f"step {cold['step_ms']:.1f} ms ({args.batch / cold['step_ms'] * 1e3:,.0f} env-steps/s; from the cached trace {warm_t['step_ms']:.1f} ms)",
                 flush=True,
             )
     path = write_json("compile_time.json", {"machine": machine_info(), "rows": rows})

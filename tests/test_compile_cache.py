@@ -5,7 +5,7 @@ import jax
 import jax.numpy as jnp
 import pytest
 
-from jaxsoccer.util import compile_cache
+from jaxsoccer.util import compile_cache, trace_cache
 
 
 @pytest.fixture
@@ -18,6 +18,7 @@ def restore_cache_dir():
     yield
     jax.config.update("jax_compilation_cache_dir", before)
     cc.reset_cache()
+    trace_cache.disable()
 
 
 def test_cache_dir_follows_the_environment(monkeypatch, tmp_path):
@@ -37,6 +38,7 @@ def test_off_switch_and_enable(monkeypatch, tmp_path, restore_cache_dir):
     monkeypatch.setenv("JAXSOCCER_COMPILATION_CACHE", "1")
     assert compile_cache.enable() == str(tmp_path / "c")
     assert jax.config.jax_compilation_cache_dir == str(tmp_path / "c")
+    assert trace_cache.directory() == str(tmp_path / "c" / "jaxsoccer-traces")  # the traced programs go with it
     # a program that takes long enough to compile is written there
     jax.config.update("jax_persistent_cache_min_compile_time_secs", 0.0)
     try:

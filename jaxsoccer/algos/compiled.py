@@ -13,7 +13,7 @@ import jax.numpy as jnp
 from jax.sharding import NamedSharding
 from jax.sharding import PartitionSpec as PS
 
-from jaxsoccer.util import parallel
+from jaxsoccer.util import parallel, trace_cache
 
 
 class Compiled:
@@ -24,12 +24,17 @@ class Compiled:
     ``sharded = (env_build, axes, envs)`` splits the batch over the local devices, the axis chosen
     per signature (:func:`jaxsoccer.util.parallel.choose_batch_axis`): seeds or grid points with
     ``shard_map`` over the vmapped function (``axes``: leading batch axes of each argument), or the
-    env axis of every env step (``env_build(mesh)``: the function with its env steps split)."""
+    env axis of every env step (``env_build(mesh)``: the function with its env steps split).
+
+    ``cache_key`` (a string naming the function and every static value it depends on) keeps the
+    traced programs on disk where the trace cache is on (:mod:`jaxsoccer.util.trace_cache`), so a
+    second process skips the tracing; None traces in every process."""
 
     _instances = itertools.count()  # names stable from run to run (the compilation cache keys on them)
 
-    def __init__(self, fn, donate=(), options=None, label="fn", sharded=None):
+    def __init__(self, fn, donate=(), options=None, label="fn", sharded=None, cache_key=None):
         self._fn, self._donate, self._options, self._label = fn, donate, options or None, label
+        self._cache_key = cache_key
         self._seq = next(Compiled._instances)
         self._sharded = sharded
         self._by_sig: Dict[Any, Callable] = {}
@@ -70,7 +75,12 @@ class Compiled:
 
             body.__name__ = f"{self._label}_{self._seq}_{len(self._by_sig)}"
             kw = {} if shardings is None else dict(in_shardings=shardings[0], out_shardings=shardings[1])
-            f = jax.jit(chex.assert_max_traces(body, n=1), donate_argnums=self._donate, compiler_options=self._options, **kw)
+            kw.update(donate_argnums=self._donate, compiler_options=self._options)
+            traced = chex.assert_max_traces(body, n=1)
+            if self._cache_key is None:
+                f = jax.jit(traced, **kw)
+            else:
+                f = trace_cache.jit(traced, args, key=f"{self._cache_key}|{self._label}|{len(self._by_sig)}", **kw)
             self._by_sig[sig] = f
             if shardings is not None:
                 self._placement[sig] = (axis, shardings[0])

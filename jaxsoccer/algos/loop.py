@@ -112,7 +112,8 @@ class Trainer:
         self.streams = self.E * self.num_agents
         self.buffer_rows = B.num_rows(a.buffer_size, self.streams)
         self.success_rows = B.num_rows(a.success_replay.capacity, self.E) if a.success_replay.enabled else 0
-        self._jit_cache = _JIT_CACHES.setdefault(H.static_key(cfg), {})
+        self._static_key = H.static_key(cfg)
+        self._jit_cache = _JIT_CACHES.setdefault(self._static_key, {})
         self._env_mesh = None  # set on the copy whose env steps are split over devices (_with_env_mesh)
         # scripted players make env steps costly enough for an env-axis split to pay (parallel.py)
         self.scripted_players = getattr(getattr(self.env, "layout", None), "num_players", 0) > self.num_agents
@@ -576,6 +577,7 @@ class Trainer:
             options=opts,
             label=name,
             sharded=None if shard == "off" else (lambda mesh: build(self._with_env_mesh(mesh)), axes, envs),
+            cache_key=f"{type(self).__module__}.{type(self).__qualname__}|{self._static_key}|{ck!r}",
         )
         self._jit_cache[ck] = jf
         return jf

@@ -9,13 +9,17 @@ opts in with :func:`enable` itself.
 * directory: ``$JAXSOCCER_CACHE_DIR``, else ``$XDG_CACHE_HOME/jaxsoccer/xla``, else
   ``~/.cache/jaxsoccer/xla``;
 * ``JAXSOCCER_COMPILATION_CACHE=0`` (or ``off`` / ``false`` / ``no``) turns it off;
-* programs that compile in under a second are not stored (JAX's default threshold).
+* programs that compile in under a second are not stored (JAX's default threshold);
+* the traced programs are kept too, in ``jaxsoccer-traces`` inside it
+  (:mod:`jaxsoccer.util.trace_cache`; ``JAXSOCCER_TRACE_CACHE=0`` turns that part off alone).
 """
 
 from __future__ import annotations
 
 import os
 from typing import Optional
+
+from jaxsoccer.util import trace_cache
 
 CACHE_DIR_ENV = "JAXSOCCER_CACHE_DIR"
 SWITCH_ENV = "JAXSOCCER_COMPILATION_CACHE"
@@ -49,6 +53,7 @@ def enable(path: Optional[str] = None) -> Optional[str]:
         return None
     current = jax.config.jax_compilation_cache_dir
     if current:
+        trace_cache.enable(os.path.join(current, trace_cache.SUBDIR))
         return current
     path = path or cache_dir()
     try:
@@ -57,4 +62,5 @@ def enable(path: Optional[str] = None) -> Optional[str]:
         print(f"jaxsoccer: compilation cache off ({path}: {e.strerror}); set {CACHE_DIR_ENV} to a writable folder", file=sys.stderr)
         return None
     jax.config.update("jax_compilation_cache_dir", path)
+    trace_cache.enable(os.path.join(path, trace_cache.SUBDIR))
     return path
