@@ -18,6 +18,7 @@ from jaxsoccer.game import hooks, rewards
 from jaxsoccer.game.params import EnvConfig, EnvParams
 from jaxsoccer.game.scenarios import SCENARIOS
 from jaxsoccer.physics import PhysicsParams
+from jaxsoccer.util import trace_cache
 
 _REGISTRY: Dict[str, Callable] = {}
 _CFG_FIELDS = {f.name for f in dataclasses.fields(EnvConfig)}
@@ -30,6 +31,7 @@ def register(name: str, factory: Callable, *, overwrite: bool = False) -> None:
     if name in _REGISTRY and not overwrite:
         raise ValueError(f"scenario {name!r} is already registered; pass overwrite=True to replace it")
     _REGISTRY[name] = factory
+    trace_cache.depends_on(factory)  # programs stored on disk follow edits of the factory's module
 
 
 def registered() -> list:

@@ -184,3 +184,30 @@ def test_a_training_loop_loaded_from_the_cache_runs_as_the_traced_one(cache, mon
         tr._jit_cache.update(kept)
     _assert_same(loaded, traced)
     _assert_same(plain, traced)
+
+
+def test_the_key_follows_the_source_of_registered_code(cache, tmp_path, monkeypatch):
+    """An edit of a registered hook's module (or of the function's own file) changes the key;
+    something registered without a source file turns the cache off."""
+    from jaxsoccer.util.imports import import_modules
+
+    mod = tmp_path / "my_hooks_for_the_trace_cache.py"
+    mod.write_text("def bonus(prev_state, state, status, params):\n    return 1.0\n")
+    monkeypatch.setattr(trace_cache, "_SOURCES", set())
+    args = _args()
+    before = trace_cache.entry_key("k", args)
+    import_modules([str(mod)])
+    imported = trace_cache.entry_key("k", args)
+    assert imported != before
+    mod.write_text("def bonus(prev_state, state, status, params):\n    return 2.0\n")
+    assert trace_cache.entry_key("k", args) != imported
+    fn, _ = _counting()
+    assert trace_cache.entry_key("k", args, fn=fn) != trace_cache.entry_key("k", args)  # this file
+
+    monkeypatch.setitem(trace_cache._state, "untracked", None)
+    namespace = {}
+    exec("def made_up(x):\n    return x + 1\n", namespace)
+    trace_cache.depends_on(namespace["made_up"])
+    fn, calls = _counting()
+    trace_cache.jit(fn, args, key="test.untracked")(*args)
+    assert not list(cache.glob("*.trace")) and len(calls) == 1

@@ -29,6 +29,8 @@ from __future__ import annotations
 
 from typing import Callable, Dict
 
+from jaxsoccer.util import trace_cache
+
 _HOOKS: Dict[str, Dict[str, Callable]] = {"reward": {}, "spawn": {}, "defense_module": {}, "shot_gate": {}}
 SPAWN_KEYS = ("ball_pos", "pos", "ball_vel", "vel", "body")
 
@@ -49,6 +51,7 @@ def _register(kind: str, name: str, fn: Callable, builtin, overwrite: bool) -> s
     if old is not None and old is not fn and not overwrite:
         raise ValueError(f"a different {kind} hook is already registered as {name!r}; pass overwrite=True to replace it")
     _HOOKS[kind][name] = fn
+    trace_cache.depends_on(fn)  # programs stored on disk follow edits of the hook's module
     return name
 
 

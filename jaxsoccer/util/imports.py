@@ -9,6 +9,8 @@ import os
 import sys
 from typing import Iterable, List
 
+from jaxsoccer.util import trace_cache
+
 
 def import_modules(names: Iterable[str]) -> List[str]:
     """Import each module name (``mypkg.rewards``, found from the current folder too) or ``.py``
@@ -30,10 +32,11 @@ def import_modules(names: Iterable[str]) -> List[str]:
                     module = importlib.util.module_from_spec(spec)
                     sys.modules[mod_name] = module
                     spec.loader.exec_module(module)
+                trace_cache.depends_on(path)
             else:
                 if os.getcwd() not in sys.path and "" not in sys.path:
                     sys.path.insert(0, os.getcwd())
-                importlib.import_module(name)
+                trace_cache.depends_on(importlib.import_module(name))
         except Exception as e:  # any failure of user code: name the module and the cause
             raise ValueError(f"import {name!r} failed: {type(e).__name__}: {e}") from e
         done.append(name)

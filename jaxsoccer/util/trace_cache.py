@@ -17,7 +17,10 @@ The key (sha256) covers:
   hold memory addresses (a key with ``" at 0x"`` in it is refused);
 * the arguments' tree structure, shapes, dtypes and weak types, and the jit options;
 * the source of every module of the ``jaxsoccer`` package (any edit invalidates every entry),
-  the JAX / jaxlib versions, the backend and its devices, the JAX settings that change tracing
+  of the file defining ``fn``, and of every file registered with :func:`depends_on` (the
+  modules of registered scenarios and hooks and of ``--import``; while something without a
+  source file is registered, e.g. a hook defined in a notebook, the cache stands aside), the
+  JAX / jaxlib versions, the backend and its devices, the JAX settings that change tracing
   (x64, matmul precision, PRNG implementation, ...), and every ``JAXSOCCER_*`` environment
   variable.
 
@@ -64,7 +67,8 @@ _ENV_IGNORED = {SWITCH_ENV, "JAXSOCCER_CACHE_DIR", "JAXSOCCER_COMPILATION_CACHE"
 # custom calls without a compatibility guarantee; effects; unserialisable types)
 _NOT_EXPORTABLE = ("custom call", "callback", "effect", "serializ", "export")
 
-_state = {"dir": None, "fingerprint": None}
+_state = {"dir": None, "fingerprint": None, "untracked": None}
+_SOURCES: set = set()  # files the traced programs depend on besides the package
 
 
 def enable(path: str) -> Optional[str]:
@@ -109,6 +113,46 @@ def package_fingerprint() -> str:
     return _state["fingerprint"]
 
 
+def _source_file(obj) -> Optional[str]:
+    import inspect
+
+    if isinstance(obj, str):
+        return os.path.abspath(obj) if os.path.isfile(obj) else None
+    obj = inspect.unwrap(getattr(obj, "func", obj)) if callable(obj) else obj  # functools.partial, decorators
+    try:
+        path = inspect.getsourcefile(obj) or inspect.getsourcefile(inspect.getmodule(obj))
+    except TypeError:
+        path = None
+    return os.path.abspath(path) if path and os.path.isfile(path) else None
+
+
+def depends_on(obj) -> None:
+    """Make every key depend on the source file of ``obj`` (a function, class, module or path),
+    e.g. a registered reward hook's module, so that editing it invalidates the stored programs.
+    Something without a source file (defined in a notebook or with ``exec``) turns the cache off
+    for this process, since its edits could not be seen."""
+    path = _source_file(obj)
+    if path is None:
+        _state["untracked"] = getattr(obj, "__qualname__", None) or repr(obj)[:80]
+    else:
+        _SOURCES.add(path)
+
+
+def _sources(fn) -> tuple:
+    files = set(_SOURCES)
+    own = _source_file(fn)
+    if own is not None:
+        files.add(own)
+    out = []
+    for p in sorted(files):
+        try:
+            with open(p, "rb") as f:
+                out.append((p, hashlib.sha256(f.read()).hexdigest()))
+        except OSError:
+            out.append((p, "unreadable"))
+    return tuple(out)
+
+
 def _environment() -> str:
     import jaxlib
 
@@ -122,10 +166,11 @@ def _aval(x) -> tuple:
     return (tuple(jax.numpy.shape(x)), str(jax.numpy.result_type(x)), bool(getattr(x, "weak_type", False)))
 
 
-def entry_key(key: str, args, options: Any = None) -> str:
-    """The cache key (hex) of ``key``'s program for these arguments and jit options."""
+def entry_key(key: str, args, options: Any = None, fn: Callable = None) -> str:
+    """The cache key (hex) of ``key``'s program (function ``fn``) for these arguments and jit
+    options."""
     leaves, tree = jax.tree_util.tree_flatten(args)
-    parts = (key, str(tree), tuple(_aval(x) for x in leaves), repr(options), package_fingerprint(), _environment())
+    parts = (key, str(tree), tuple(_aval(x) for x in leaves), repr(options), package_fingerprint(), _sources(fn), _environment())
     return hashlib.sha256(repr(parts).encode()).hexdigest()
 
 
@@ -171,7 +216,12 @@ def jit(fn: Callable, args, *, key: str, **jit_kwargs) -> Callable:
         return jax.jit(fn, **jit_kwargs)
     if " at 0x" in key:
         raise ValueError(f"trace_cache.jit: key {key[:200]!r} holds a memory address, which changes from process to process")
-    path = os.path.join(folder, entry_key(key, args, sorted(jit_kwargs.items(), key=lambda kv: kv[0])) + ".trace")
+    if _state["untracked"]:
+        if _state["untracked"] is not True:
+            print(f"jaxsoccer: trace cache off: {_state['untracked']} has no source file whose edits it could follow", file=sys.stderr)
+            _state["untracked"] = True
+        return jax.jit(fn, **jit_kwargs)
+    path = os.path.join(folder, entry_key(key, args, sorted(jit_kwargs.items(), key=lambda kv: kv[0]), fn) + ".trace")
     found = _read(path)
     if found == "plain":
         return jax.jit(fn, **jit_kwargs)
