@@ -211,3 +211,19 @@ def test_the_key_follows_the_source_of_registered_code(cache, tmp_path, monkeypa
     fn, calls = _counting()
     trace_cache.jit(fn, args, key="test.untracked")(*args)
     assert not list(cache.glob("*.trace")) and len(calls) == 1
+
+
+def test_cached_builds_one_program_per_signature_at_first_call(cache):
+    fn, calls = _counting()
+    f = trace_cache.cached(fn, key="test.cached")
+    args = _args()
+    want = jax.jit(_counting()[0])(*args)
+    _assert_same(f(*args), want)
+    _assert_same(f(*args), want)
+    assert len(calls) == 1
+    longer = (jnp.linspace(0.0, 3.0, 12),) + args[1:]
+    f(*longer)
+    assert len(calls) == 2 and len(list(cache.glob("*.trace"))) == 2
+    fn2, calls2 = _counting()
+    _assert_same(trace_cache.cached(fn2, key="test.cached")(*args), want)  # a new process: loaded
+    assert calls2 == []

@@ -46,7 +46,7 @@ from jaxsoccer.hfo.protocol import DEFAULT_PORT, NUM_HFO_ACTIONS, SERVER_DOWN, C
 from jaxsoccer.hfo.protocol import HIGH_LEVEL_FEATURE_SET as HIGH_LEVEL
 from jaxsoccer.hfo.protocol import LOW_LEVEL_FEATURE_SET as LOW_LEVEL
 from jaxsoccer.hfo.replay import save_replay
-from jaxsoccer.util import compile_cache
+from jaxsoccer.util import compile_cache, trace_cache
 
 TEAMS = {"base": "agent2d"}  # HFO's team binaries that have a jaxsoccer style (agent2d is HFO's 'base')
 
@@ -292,12 +292,15 @@ class HFOServer:
         return (self.cfg.trials >= 0 and self.trials >= self.cfg.trials) or (self.cfg.frames >= 0 and self.frames >= self.cfg.frames)
 
     def play(self) -> None:
-        step_env, next_trial = jax.jit(self.env.step_env), jax.jit(self.env.next_trial)
-        observe_low = jax.jit(self.low_env.observe)
+        # through the trace cache (on with the compilation cache): a second start of the same
+        # scenario loads its programs instead of tracing them
+        program = lambda name, env, fn: trace_cache.cached(fn, key=f"jaxsoccer.hfo.server|{name}|{env.cfg!r}")
+        step_env, next_trial = program("step_env", self.env, self.env.step_env), program("next_trial", self.env, self.env.next_trial)
+        observe_low = program("observe", self.low_env, self.low_env.observe)
         need_low = any(a.feature_set == LOW_LEVEL for a in self.agents)
         key = jax.random.PRNGKey(self.seed)
         key, k = jax.random.split(key)
-        obs, state = jax.jit(self.env.reset)(k, self.params)
+        obs, state = program("reset", self.env, self.env.reset)(k, self.params)
         states, statuses = [jax.device_get(state)], [IN_GAME]
         status = IN_GAME
         while True:

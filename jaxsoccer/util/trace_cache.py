@@ -279,3 +279,21 @@ def _export(fn, args, jit_kwargs, path):
     except OSError as e:
         print(f"jaxsoccer: trace cache: cannot write {path} ({e.strerror}); the program is traced again next time", file=sys.stderr)
     return export.deserialize(blob), out_tree[0]
+
+
+class cached:
+    """``jax.jit(fn, **jit_kwargs)`` through the trace cache, one program per argument signature,
+    built at the first call of each: ``step = trace_cache.cached(jax.vmap(env.step), key=...)``
+    then ``step(keys, states, actions, params)``. With the cache off it is plain ``jax.jit``."""
+
+    def __init__(self, fn: Callable, *, key: str, **jit_kwargs):
+        self._fn, self._key, self._kw = fn, key, jit_kwargs
+        self._by_sig: dict = {}
+
+    def __call__(self, *args):
+        leaves, tree = jax.tree_util.tree_flatten(args)
+        sig = (tree, tuple(_aval(x) for x in leaves))
+        f = self._by_sig.get(sig)
+        if f is None:
+            f = self._by_sig[sig] = jit(self._fn, args, key=self._key, **self._kw)
+        return f(*args)
