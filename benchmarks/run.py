@@ -7,7 +7,7 @@ memory is per benchmark and compile caches do not leak between them), then write
 
 Benchmarks: physics-only (physics_throughput), env per scenario and observation mode
 (env_throughput), scripted-only games (npc_baselines --cost-only), end-to-end training
-(train_throughput), and the calibration workloads (calibration: point-mass toy, gymnax CartPole
+(train_throughput), compile time cold and warm (compile_time, full suite only), and the calibration workloads (calibration: point-mass toy, gymnax CartPole
 when installed). Every figure is the median of >= 3 timed runs after a warm-up, with min and max;
 compile time is reported apart. Ratios to the point-mass toy measured in the same run are given
 because absolute numbers on a shared machine drift.
@@ -63,6 +63,7 @@ SUITE = {
     "train": ("benchmarks.train_throughput", [], ["--quick"], "train.json", "train_quick.json"),
     "profile": ("benchmarks.profile_step", ["--scenarios", "1v1,2v2", "--planners"], None, "profile.json", None),
     "core_scaling": ("benchmarks.core_scaling", [], None, "core_scaling.json", None),
+    "compile_time": ("benchmarks.compile_time", [], None, "compile_time.json", None),
 }
 
 _CHILD = (
@@ -234,6 +235,23 @@ def summary(quick, mem):
             lines.append(
                 f"| {r['scenario']} | {r['config']} ({r['devices']} device(s)) | {_fmt(r['env_steps_per_s'])} | {r['cpu_cores_busy']:.2f} | "
                 f"{r['speedup_over_1_core']:.2f} | {r['speedup_over_1_device']:.2f} |"
+            )
+        lines.append("")
+    ct = None if quick else _load("compile_time.json")
+    if ct:
+        lines += [
+            f"## Compile time of the batched env step (batch {ct['rows'][0]['batch']}, one device, fresh processes; s)",
+            "",
+            "Warm: a second process with the caches of the first. Trace cache: jaxsoccer.util.trace_cache, on in the CLIs.",
+            "",
+            "| scenario | opt level | cold: lower + compile | warm, compilation cache | cold, trace cache on | warm, trace cache on | HLO instructions |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        both = lambda r: f"{r['lower_s']:.1f} + {r['compile_s']:.1f} = {r['total_s']:.1f}"
+        for r in ct["rows"]:
+            tc = [both(r[k]) if k in r else "" for k in ("cold_trace_cache", "warm_trace_cache")]
+            lines.append(
+                f"| {r['scenario']} | {r['opt_level']} | {both(r['cold'])} | {both(r['warm'])} | {tc[0]} | {tc[1]} | {r['cold']['hlo_instructions']:,} |"
             )
         lines.append("")
     if mem:
