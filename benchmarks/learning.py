@@ -13,7 +13,8 @@ evaluations saved beside ``eval.json`` as ``eval_*.json`` are added to the row).
 
 Writes benchmarks/results/learning.json (merged with earlier results for configs not rerun) and
 prints a Markdown table for the README. Each run goes through ``python -m jaxsoccer.train`` in a
-subprocess (its own compile, as a user would run it); run folders go to ``--runs``.
+subprocess (its own compile, as a user would run it the first time: with new, empty compilation
+and trace caches); run folders go to ``--runs``.
 """
 
 from __future__ import annotations
@@ -23,6 +24,7 @@ import json
 import os
 import subprocess
 import sys
+import tempfile
 import time
 
 from benchmarks.common import RESULTS, machine_info, write_json
@@ -144,7 +146,9 @@ def run_one(name, runs_dir, quick, steps=None, seeds=None, ingest=None):
         if seeds and seeds < cfg_seeds:
             cmd += ["--set", f"train.seeds={seeds}"]
         t0 = time.time()
-        proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
+        with tempfile.TemporaryDirectory(prefix="jaxsoccer-cache-") as cache:  # cold, as a first run is
+            env = dict(os.environ, JAXSOCCER_CACHE_DIR=cache)
+            proc = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, env=env)
         wall = time.time() - t0
         if proc.returncode != 0:
             return {"config": name, "error": (proc.stderr or proc.stdout)[-2000:], "wall_s": wall}

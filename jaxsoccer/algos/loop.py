@@ -112,8 +112,7 @@ class Trainer:
         self.streams = self.E * self.num_agents
         self.buffer_rows = B.num_rows(a.buffer_size, self.streams)
         self.success_rows = B.num_rows(a.success_replay.capacity, self.E) if a.success_replay.enabled else 0
-        self._static_key = H.static_key(cfg)
-        self._jit_cache = _JIT_CACHES.setdefault(self._static_key, {})
+        self._jit_cache = _JIT_CACHES.setdefault(H.static_key(cfg), {})
         self._env_mesh = None  # set on the copy whose env steps are split over devices (_with_env_mesh)
         # scripted players make env steps costly enough for an env-axis split to pay (parallel.py)
         self.scripted_players = getattr(getattr(self.env, "layout", None), "num_players", 0) > self.num_agents
@@ -550,7 +549,6 @@ class Trainer:
         ck = (name, tuple(sorted(static.items())), self.num_chunks if name.startswith("train") else None, tuple(sorted(opts.items())), shard)
         if ck in self._jit_cache:
             return self._jit_cache[ck]
-        two = lambda f, a, b: jax.vmap(jax.vmap(f, a), b)
         # per name: the vmapped function of a trainer, the number of leading batch axes of each
         # argument ((point, seed) = 2, point = 1, unbatched = 0), the env count of its env steps
         if name == "chunk":  # the env steps over the flat batch of every run's envs
@@ -559,7 +557,7 @@ class Trainer:
         elif name in ("init", "train", "train_over_envs"):
             method = "init" if name == "init" else "train"
             e_axis = 0 if name == "train_over_envs" else None
-            build = lambda t: two(getattr(t, method), (0, None, None), (0, 0, e_axis))
+            build = lambda t: _two(getattr(t, method), (0, None, None), (0, 0, e_axis))
             axes, envs = (2, 1, 1 if name == "train_over_envs" else 0), (None if name == "init" else self.E)
         elif name == "evaluate":
             build = lambda t: functools.partial(t.evaluate_batched, **static)
@@ -577,7 +575,7 @@ class Trainer:
             options=opts,
             label=name,
             sharded=None if shard == "off" else (lambda mesh: build(self._with_env_mesh(mesh)), axes, envs),
-            cache_key=f"{type(self).__module__}.{type(self).__qualname__}|{self._static_key}|{ck!r}",
+            cache_key=f"{type(self).__module__}.{type(self).__qualname__}|{H.static_key(self.cfg)}|{ck!r}",
         )
         self._jit_cache[ck] = jf
         return jf
