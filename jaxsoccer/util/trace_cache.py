@@ -162,8 +162,17 @@ def _environment() -> str:
     return repr((jax.__version__, jaxlib.__version__, jax.default_backend(), len(devices), devices[0].device_kind, config, env))
 
 
+_SCALAR_AVALS: dict = {}  # (Python scalar type, x64) -> aval; jnp's type inference is slow per call
+
+
 def _aval(x) -> tuple:
-    return (tuple(jax.numpy.shape(x)), str(jax.numpy.result_type(x)), bool(getattr(x, "weak_type", False)))
+    if hasattr(x, "shape") and hasattr(x, "dtype"):  # arrays, ShapeDtypeStruct, tracers: attributes are fast
+        weak = getattr(x, "weak_type", None)
+        return (tuple(x.shape), str(x.dtype), bool(getattr(getattr(x, "aval", None), "weak_type", False) if weak is None else weak))
+    k = (type(x), bool(jax.config.jax_enable_x64))
+    if k not in _SCALAR_AVALS:
+        _SCALAR_AVALS[k] = (tuple(jax.numpy.shape(x)), str(jax.numpy.result_type(x)), False)
+    return _SCALAR_AVALS[k]
 
 
 def entry_key(key: str, args, options: Any = None, fn: Callable = None) -> str:
@@ -205,44 +214,51 @@ def _read(path: str):
         return None
 
 
+def _program(fn: Callable, args, key: str, jit_kwargs: dict):
+    """``(exported, out_tree)`` of ``fn`` for ``args``'s signature, read or traced and stored, or
+    None where the program is to be jitted as usual (cache off, not exportable)."""
+    folder = _state["dir"]
+    if folder is None:
+        return None
+    if " at 0x" in key:
+        raise ValueError(f"trace_cache: key {key[:200]!r} holds a memory address, which changes from process to process")
+    if _state["untracked"]:
+        if _state["untracked"] is not True:
+            print(f"jaxsoccer: trace cache off: {_state['untracked']} has no source file whose edits it could follow", file=sys.stderr)
+            _state["untracked"] = True
+        return None
+    path = os.path.join(folder, entry_key(key, args, sorted(jit_kwargs.items(), key=lambda kv: kv[0]), fn) + ".trace")
+    found = _read(path)
+    if found == "plain":
+        return None
+    return found if found is not None else _export(fn, args, jit_kwargs, path)
+
+
+def _calling(exported, out_tree, name):
+    def run(*a):
+        return jax.tree_util.tree_unflatten(out_tree, exported.call(*jax.tree_util.tree_leaves(a)))
+
+    run.__name__ = name
+    return run
+
+
 def jit(fn: Callable, args, *, key: str, **jit_kwargs) -> Callable:
     """A jitted ``fn`` for arguments of ``args``'s signature (arrays or ``ShapeDtypeStruct``
     leaves): with the cache on, the program is looked up under ``key`` (see the module docstring)
     and, when absent, traced, exported and stored; off, plain ``jax.jit(fn, **jit_kwargs)``.
     The result is a ``jax.jit`` object (``.lower``, ``.trace`` work) that takes and returns the
     same pytrees as ``fn``; call it with arguments of this signature only."""
-    folder = _state["dir"]
-    if folder is None:
-        return jax.jit(fn, **jit_kwargs)
-    if " at 0x" in key:
-        raise ValueError(f"trace_cache.jit: key {key[:200]!r} holds a memory address, which changes from process to process")
-    if _state["untracked"]:
-        if _state["untracked"] is not True:
-            print(f"jaxsoccer: trace cache off: {_state['untracked']} has no source file whose edits it could follow", file=sys.stderr)
-            _state["untracked"] = True
-        return jax.jit(fn, **jit_kwargs)
-    path = os.path.join(folder, entry_key(key, args, sorted(jit_kwargs.items(), key=lambda kv: kv[0]), fn) + ".trace")
-    found = _read(path)
-    if found == "plain":
-        return jax.jit(fn, **jit_kwargs)
+    found = _program(fn, args, key, jit_kwargs)
     if found is None:
-        found = _export(fn, args, jit_kwargs, path)
-        if found is None:
-            return jax.jit(fn, **jit_kwargs)
-    exported, out_tree = found
-
-    def run(*a):
-        return jax.tree_util.tree_unflatten(out_tree, exported.call(*jax.tree_util.tree_leaves(a)))
-
-    run.__name__ = getattr(fn, "__name__", "program")
-    return jax.jit(run, **jit_kwargs)
+        return jax.jit(fn, **jit_kwargs)
+    return jax.jit(_calling(*found, getattr(fn, "__name__", "program")), **jit_kwargs)
 
 
 def _export(fn, args, jit_kwargs, path):
     from jax import export
 
     leaves, tree = jax.tree_util.tree_flatten(args)
-    specs = [jax.ShapeDtypeStruct(jax.numpy.shape(x), jax.numpy.result_type(x), weak_type=bool(getattr(x, "weak_type", False))) for x in leaves]
+    specs = [jax.ShapeDtypeStruct(shape, dtype, weak_type=weak) for shape, dtype, weak in map(_aval, leaves)]
     out_tree = []
 
     def flat(*lv):
@@ -282,18 +298,22 @@ def _export(fn, args, jit_kwargs, path):
 
 
 class cached:
-    """``jax.jit(fn, **jit_kwargs)`` through the trace cache, one program per argument signature,
-    built at the first call of each: ``step = trace_cache.cached(jax.vmap(env.step), key=...)``
-    then ``step(keys, states, actions, params)``. With the cache off it is plain ``jax.jit``."""
+    """``jax.jit(fn, **jit_kwargs)`` through the trace cache, for any argument signature:
+    ``step = trace_cache.cached(jax.vmap(env.step), key=...)`` then ``step(keys, states, actions,
+    params)``. One ``jax.jit``, so a call costs what a jitted call costs; the program of each new
+    signature is looked up (or traced and stored) while JAX traces it. No shardings: use
+    :func:`jit` for those. With the cache off it is plain ``jax.jit``."""
 
     def __init__(self, fn: Callable, *, key: str, **jit_kwargs):
+        if "in_shardings" in jit_kwargs or "out_shardings" in jit_kwargs:
+            raise ValueError("trace_cache.cached takes no shardings; use trace_cache.jit(fn, args, key=..., in_shardings=...)")
         self._fn, self._key, self._kw = fn, key, jit_kwargs
-        self._by_sig: dict = {}
+        self._jitted = jax.jit(self._trace, **jit_kwargs)
+        self.__name__ = getattr(fn, "__name__", "program")
+
+    def _trace(self, *args):  # runs while JAX traces a new signature
+        found = _program(self._fn, args, self._key, self._kw)
+        return self._fn(*args) if found is None else _calling(*found, self.__name__)(*args)
 
     def __call__(self, *args):
-        leaves, tree = jax.tree_util.tree_flatten(args)
-        sig = (tree, tuple(_aval(x) for x in leaves))
-        f = self._by_sig.get(sig)
-        if f is None:
-            f = self._by_sig[sig] = jit(self._fn, args, key=self._key, **self._kw)
-        return f(*args)
+        return self._jitted(*args)
