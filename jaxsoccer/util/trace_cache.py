@@ -2,8 +2,8 @@
 
 JAX's persistent compilation cache (:mod:`jaxsoccer.util.compile_cache`) turns a second
 process's XLA compile into a load, but not the tracing of the Python into a program that comes
-before it: on a 2-core CPU that is 5-8 s for a 1v1 env step and 20 s for 2v2, every time a
-command starts. This cache stores the traced and lowered program (``jax.export``'s serialised
+before it: on a 2-core CPU 6.5-9 s for a 1v0 or 1v1 env step and 15-18 s for 2v2 to 4v5
+(``benchmarks/results/compile_time.json``), every time a command starts. This cache stores the traced and lowered program (``jax.export``'s serialised
 StableHLO and the output's tree structure) under a key of everything the tracing depends on; a
 later process with the same key deserialises it (milliseconds), and the compile of the
 deserialised program is the compilation cache's load. The program run is the same one either
@@ -30,7 +30,8 @@ It is on where the compilation cache is on (the command-line tools; research cod
 that cannot be exported (one with a host callback) is traced and jitted as usual, and a marker
 file remembers that so later processes do not try again. An entry that cannot be read is
 ignored and rewritten. Entries are written to a temporary file and renamed into place, so a
-process killed half-way leaves no half-written entry.
+process killed half-way leaves no half-written entry. Entries are pickles, read as trusted,
+like the executables in JAX's own cache: keep the folder one only you can write to.
 """
 
 from __future__ import annotations
