@@ -102,6 +102,13 @@ def _fmt(x):
     return "" if x is None else f"{x:,.0f}"
 
 
+def _when(d, key="machine"):
+    """' (measured YYYY-MM-DD)' from a results file's machine line: SUMMARY.md can be rebuilt from
+    files of different runs (``--only``), so each section says when its figures were taken."""
+    m = (d or {}).get(key)
+    return f" (measured {m['date'][:10]})" if isinstance(m, dict) and m.get("date") else ""
+
+
 def summary(quick, mem):
     pick = (lambda full, q: q) if quick else (lambda full, q: full)
     lines = ["# Benchmark summary", ""]
@@ -115,7 +122,7 @@ def summary(quick, mem):
     toy = {}
     if cal:
         r = cal["results"]
-        lines += ["## Calibration (same process and device configuration)", "", "| workload | env-steps/s | compile s |", "|---|---|---|"]
+        lines += [f"## Calibration (same process and device configuration){_when(cal)}", "", "| workload | env-steps/s | compile s |", "|---|---|---|"]
         for k, v in (r.get("pointmass_toy") or {}).items():
             toy[k] = v["median"]
             lines.append(f"| point-mass toy, batch {r['batch']}, {k} | {_fmt(v['median'])} [{_fmt(v['min'])}-{_fmt(v['max'])}] | {v['compile_s']:.1f} |")
@@ -126,11 +133,10 @@ def summary(quick, mem):
         if r.get("calib"):
             lines.append(f"| calib.py: 20 matmuls {r['calib']['calib_matmul_ms']} ms, 1e6 Python adds {r['calib']['calib_py_ms']} ms | | |")
         lines.append("")
-    toy_best = max(toy.values()) if toy else None
     ph = _load(pick("physics.json", "physics_quick.json"))
     if ph:
         lines += [
-            "## Physics only (`physics.step` in a jitted scan, random commands)",
+            f"## Physics only (`physics.step` in a jitted scan, random commands){_when(ph)}",
             "",
             "| players | noise | batch | world-steps/s | compile s |",
             "|---|---|---|---|---|",
@@ -151,7 +157,7 @@ def summary(quick, mem):
         if not ev:
             continue
         lines += [
-            f"## Environment, {title} (scripted NPCs; random legal or uniformly random actions)",
+            f"## Environment, {title} (scripted NPCs; random legal or uniformly random actions){_when(ev)}",
             "",
             "| scenario | batch | devices | actions | steady-state env-steps/s | x toy (same devices) | fresh-spawn env-steps/s | compile s |",
             "|---|---|---|---|---|---|---|---|",
@@ -174,7 +180,7 @@ def summary(quick, mem):
         sc = npc["step_cost"]
         length = (npc.get("scenarios", {}).get("2v2") or {}).get("mean_length")
         lines += [
-            "## Scripted-only games (2v2, agent2d vs agent2d, physics noise on)",
+            f"## Scripted-only games (2v2, agent2d vs agent2d, physics noise on){_when(npc, 'step_cost_machine') or _when(npc)}",
             "",
             "| part | games-steps/s (batch %d) | episodes/s |" % sc["game_step"]["batch"],
             "|---|---|---|",
@@ -192,7 +198,7 @@ def summary(quick, mem):
     tr = _load(pick("train.json", "train_quick.json"))
     if tr:
         lines += [
-            "## End-to-end training (1v0, compiled loop)",
+            f"## End-to-end training (1v0, compiled loop){_when(tr)}",
             "",
             "| learner | seeds | env-steps/s | updates/s | compile + first chunk s |",
             "|---|---|---|---|---|",
@@ -209,7 +215,7 @@ def summary(quick, mem):
         stages = list(dict.fromkeys(r["stage"] for r in rows))
         by = {(r["scenario"], r["stage"]): r for r in rows}
         lines += [
-            f"## Where an env step's time goes (one device, batch {rows[0]['batch']}, mid-game states, random legal actions)",
+            f"## Where an env step's time goes (one device, batch {rows[0]['batch']}, mid-game states, random legal actions){_when(prof)}",
             "",
             "Each stage jitted and timed alone (it then writes its outputs to memory, which the fused step need not: the stages add up to more than the step). us per env step (share of the whole step):",
             "",
@@ -223,7 +229,7 @@ def summary(quick, mem):
     cs = _load(pick("core_scaling.json", "core_scaling_quick.json"))
     if cs:
         lines += [
-            f"## What the second core buys (steady state, batch {cs['results'][0]['batch']}, {cs['results'][0]['actions']} actions)",
+            f"## What the second core buys (steady state, batch {cs['results'][0]['batch']}, {cs['results'][0]['actions']} actions){_when(cs)}",
             "",
             "One JAX device already runs its large loops on XLA's intra-op thread pool (more than one core busy); "
             "the single-core figure pins the process to one core.",
@@ -240,7 +246,7 @@ def summary(quick, mem):
     ct = None if quick else _load("compile_time.json")
     if ct:
         lines += [
-            f"## Compile time of the batched env step (batch {ct['rows'][0]['batch']}, one device, fresh processes; s)",
+            f"## Compile time of the batched env step (batch {ct['rows'][0]['batch']}, one device, fresh processes; s){_when(ct)}",
             "",
             "Warm: a second process with the caches of the first. Trace cache: jaxsoccer.util.trace_cache, on in the CLIs.",
             "",
@@ -259,23 +265,32 @@ def summary(quick, mem):
         for k, v in mem.items():
             lines.append(f"| {k} | {v.get('peak_rss_mb', float('nan')):.0f} | {v.get('wall_s', float('nan')):.0f} |")
         lines.append("")
-    lines += ["## Targets (issue 5) against this run", ""]
+    lines += ["## Targets (issues 5 and 17) against the results files", ""]
     if ev := _load(pick("env.json", "env_quick.json")):
-        best = {}
-        for r in ev["results"]:
-            if r["devices"] == "python loop":
-                continue
-            fig = (r.get("steady_env_steps_per_s") or r["env_steps_per_s"])["median"]
-            key = (r["scenario"], r.get("actions", "legal"))
-            best[key] = max(best.get(key, 0), fig)
+        fig = lambda r: (r.get("steady_env_steps_per_s") or r["env_steps_per_s"])["median"]
+        rows = [r for r in ev["results"] if r["devices"] != "python loop"]
+        at = {(r["scenario"], r.get("actions", "legal"), r["batch"], r["devices"]): fig(r) for r in rows}
+        split = sorted({r["devices"] for r in rows if r["devices"] != "1 device"})
+        default = split[-1] if split else "1 device"  # the library's default: every local device
         for scen, target in (("1v1", 1_000_000), ("2v2", 300_000), ("4v5", 100_000)):
             for kind in ("legal", "uniform"):
-                if (scen, kind) in best:
-                    b = best[(scen, kind)]
-                    lines.append(
-                        f"- {scen}, {kind} actions (steady state where measured): {_fmt(b)} env-steps/s (target {_fmt(target)}; {b / target:.0%} of it)"
-                        + (f"; {b / toy_best:.1%} of the point-mass toy" if toy_best and scen == "1v1" else "")
-                    )
+                b = at.get((scen, kind, 8192, default))
+                if b is None:
+                    continue
+                lines.append(
+                    f"- {scen}, {kind} actions, batch 8192, {default} (steady state where measured): {_fmt(b)} env-steps/s (target {_fmt(target)}; {b / target:.0%} of it)"
+                    + (f"; {b / toy[default]:.1%} of the point-mass toy on {default} (target 25 %)" if scen == "1v1" and default in toy else "")
+                )
+        for (scen, kind, B, dev), one in sorted(at.items()):
+            two = at.get((scen, kind, B, default))
+            if dev == "1 device" and B == 8192 and two and default != dev:
+                lines.append(f"- scaling 1 -> {default}, {scen}, {kind} actions, batch 8192: {two / one:.2f}x (target >= 1.7x)")
+    if ct := (None if quick else _load("compile_time.json")):
+        for r in ct["rows"]:
+            warm = r.get("warm_trace_cache") or r["warm"]
+            lines.append(
+                f"- compile of env.step, {r['scenario']}: cold {r['cold']['total_s']:.1f} s (target <= 15 s), warm {warm['total_s']:.1f} s (target <= 3 s)"
+            )
     if tr:
         by = {(r["variant"], r["seeds"]): r for r in tr["results"]}
         one, eight = by.get(("dqn", 1)), by.get(("dqn", 8))
