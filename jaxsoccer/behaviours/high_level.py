@@ -31,6 +31,7 @@ from jaxsoccer.behaviours.dribbling import dribble_to, opponent_kickable
 from jaxsoccer.behaviours.formation import home_and_power
 from jaxsoccer.behaviours.kicking import smart_kick
 from jaxsoccer.behaviours.movement import go_to, intercept, team_reach, turn_cmd
+from jaxsoccer.sim.sparse import sparse_cond
 from jaxsoccer.sim.vecmath import deg2rad, polar, rad2deg, rotate, safe_atan2, safe_norm, safe_unit, vec_angle, wrap_angle
 
 # ------------------------------------------------------------------------------------ behaviours
@@ -225,7 +226,22 @@ def basic_tackle(ctx, i, tackle_prob=TACKLE_PROB_MOVE) -> TackleParts:
     fr, p, v, body = own_state(ctx, i)
     self_min, mate_min, opp_min = team_reach(ctx, i)
     prob, foul = tackle_or_foul_prob(ctx, i)
-    _, tdir, found = tackle_v12(ctx, i, prob)
+    if isinstance(i, (int, np.integer)):
+        # the direction search only where the tackle can be good enough (exact: below the
+        # threshold ``ok`` is False whatever the search finds, and every caller uses the command
+        # only where ``ok``); a static slot only, so that the games axis is the one compacted
+        # (under a vmap over slots it stays dense). The ball is that close in a few % of games.
+        dt = p.dtype
+        tdir, found = sparse_cond(
+            prob >= tackle_prob,
+            lambda x: tackle_v12(x[0], i, x[1])[1:],
+            lambda x: (jnp.zeros((), dt), jnp.zeros((), bool)),
+            (ctx, prob),
+            chunk=8,
+            dense=ctx.dense,
+        )
+    else:
+        _, tdir, found = tackle_v12(ctx, i, prob)
     goal = jnp.asarray([GOAL_X, 0.0], p.dtype)
     near_goal = (self_min >= 5) & (safe_norm(fr.ball_pos - goal) < 10.0) & (jnp.abs(wrap_angle(vec_angle(goal - p) - body)) < deg2rad(45.0))
     needed = opponent_kickable(ctx, i) | ball_to_own_goal(fr, ctx.pp.ball_decay) | (opp_min + 3 <= jnp.minimum(self_min, mate_min)) | near_goal

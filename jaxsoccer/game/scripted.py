@@ -348,6 +348,10 @@ def random_defender(ctx, i, u):
 
 
 def _vmap_cmd(fn, slots):
+    """``fn`` of every slot, stacked; one slot is called with its static index (static team
+    views, and the games axis is the one a ``sparse_cond`` inside compacts)."""
+    if len(slots) == 1:
+        return jax.tree.map(lambda a: a[None], fn(int(slots[0])))
     return jax.vmap(fn)(jnp.asarray(np.array(slots, np.int32)))
 
 
