@@ -272,19 +272,20 @@ def summary(quick, mem):
         at = {(r["scenario"], r.get("actions", "legal"), r["batch"], r["devices"]): fig(r) for r in rows}
         split = sorted({r["devices"] for r in rows if r["devices"] != "1 device"})
         default = split[-1] if split else "1 device"  # the library's default: every local device
+        bt = 8192 if any(r["batch"] == 8192 for r in rows) else max((r["batch"] for r in rows), default=0)  # the targets' batch (--quick: its one)
         for scen, target in (("1v1", 1_000_000), ("2v2", 300_000), ("4v5", 100_000)):
             for kind in ("legal", "uniform"):
-                b = at.get((scen, kind, 8192, default))
+                b = at.get((scen, kind, bt, default))
                 if b is None:
                     continue
                 lines.append(
-                    f"- {scen}, {kind} actions, batch 8192, {default} (steady state where measured): {_fmt(b)} env-steps/s (target {_fmt(target)}; {b / target:.0%} of it)"
+                    f"- {scen}, {kind} actions, batch {bt}, {default} (steady state where measured): {_fmt(b)} env-steps/s (target {_fmt(target)}; {b / target:.0%} of it)"
                     + (f"; {b / toy[default]:.1%} of the point-mass toy on {default} (target 25 %)" if scen == "1v1" and default in toy else "")
                 )
         for (scen, kind, B, dev), one in sorted(at.items()):
             two = at.get((scen, kind, B, default))
-            if dev == "1 device" and B == 8192 and two and default != dev:
-                lines.append(f"- scaling 1 -> {default}, {scen}, {kind} actions, batch 8192: {two / one:.2f}x (target >= 1.7x)")
+            if dev == "1 device" and B == bt and two and default != dev:
+                lines.append(f"- scaling 1 -> {default}, {scen}, {kind} actions, batch {bt}: {two / one:.2f}x (target >= 1.7x)")
     if ct := (None if quick else _load("compile_time.json")):
         for r in ct["rows"]:
             warm = r.get("warm_trace_cache") or r["warm"]
