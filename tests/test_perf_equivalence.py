@@ -221,3 +221,45 @@ def test_smart_kick_skips_the_three_kick_stage_only_where_it_cannot_win(monkeypa
     differs = lambda x, y: np.any([np.asarray(u) != np.asarray(v) for u, v in zip(jax.tree.leaves(x), jax.tree.leaves(y))], 0)
     three_won, two_won = differs(sparse, two), differs(two, one)
     assert three_won.any() and (~three_won).any() and two_won.any()
+
+
+def test_tackle_search_is_the_same_for_a_static_slot_a_planned_one_and_the_dense_form():
+    """basic_tackle searches its direction only where the tackle can succeed (sparse_cond) for a
+    static slot, reads plan_tackles' table under a vmap over slots, and searches densely without
+    one: the three give the same decision, and the same command wherever the tackle is taken, on
+    balls around each scripted player of 3v3 (some tackles good enough, some not)."""
+    import jaxsoccer
+
+    env, params = jaxsoccer.make("3v3")
+    _, st = env.reset(jax.random.PRNGKey(6), params)
+    lay = env.layout
+    slots = [s for s in range(lay.num_players) if not lay.is_agent[s]]
+    rng = np.random.default_rng(12)
+    G = 192
+    who = rng.choice(np.array(slots), G)
+    ang = rng.uniform(-np.pi, np.pi, G)
+    rad = rng.uniform(0.3, 2.2, G)
+    ball = np.asarray(st.world.pos)[who] + np.stack([rad * np.cos(ang), rad * np.sin(ang)], 1)
+    body = rng.uniform(-np.pi, np.pi, (G, lay.num_players))
+    bvel = rng.normal(0.0, 0.5, (G, 2))
+    worlds = jax.vmap(lambda b, v, th: st.world.replace(ball_pos=b.astype(jnp.float32), ball_vel=v.astype(jnp.float32), body=th.astype(jnp.float32)))(
+        ball, bvel, body
+    )
+    idx = jnp.asarray(np.array(slots, np.int32))
+
+    def parts(w, mode):
+        ctx = skills.SkillContext.create(w, params, lay, st.npc_memory)
+        if mode == "static":
+            outs = [skills.basic_tackle(ctx, s) for s in slots]
+            return jax.tree.map(lambda *a: jnp.stack(a), *outs)
+        ctx = skills.plan_tackles(ctx, slots) if mode == "planned" else ctx
+        return jax.vmap(lambda i: skills.basic_tackle(ctx, i))(idx)
+
+    run = lambda mode: jax.device_get(jax.jit(jax.vmap(lambda w: parts(w, mode)))(worlds))
+    static, planned, dense = run("static"), run("planned"), run("dense")
+    for other in (planned, dense):
+        np.testing.assert_array_equal(static.needed, other.needed)
+        np.testing.assert_array_equal(static.ok, other.ok)
+        for a, b in zip(jax.tree.leaves(static.cmd), jax.tree.leaves(other.cmd)):
+            np.testing.assert_array_equal(np.asarray(a)[static.ok], np.asarray(b)[static.ok])
+    assert static.ok.any() and (~static.ok).any()

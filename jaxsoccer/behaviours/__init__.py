@@ -169,6 +169,7 @@ from jaxsoccer.behaviours.goalkeeper import (  # noqa: F401
 )
 from jaxsoccer.behaviours.high_level import (  # noqa: F401
     ball_to_own_goal,
+    basic_tackle,
     catch,
     dribble_to_behaviour,
     go_to_ball,
@@ -177,6 +178,7 @@ from jaxsoccer.behaviours.high_level import (  # noqa: F401
     move,
     move_to,
     noop,
+    plan_tackles,
     reorient,
     tackle_choice,
     tackle_or_foul_prob,

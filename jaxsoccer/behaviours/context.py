@@ -192,10 +192,14 @@ class SkillContext:
     reach_other: jax.Array
     reach_pt: jax.Array
     memory: jax.Array
+    # (direction (P,), found (P,)) of agent2d's tackle search for some slots, computed before a
+    # vmap over those slots (``behaviours.high_level.plan_tackles``); None: none computed
+    tackle_plan: Any = None
     offense_slots: Tuple[int, ...] = struct.field(pytree_node=False, default=())
     defense_slots: Tuple[int, ...] = struct.field(pytree_node=False, default=())
     goalie_slot: int = struct.field(pytree_node=False, default=-1)
     dense: bool = struct.field(pytree_node=False, default=False)  # planners' inner branches as lax.cond (differentiable mode)
+    tackle_plan_prob: float = struct.field(pytree_node=False, default=None)  # the threshold tackle_plan was computed for
 
     @classmethod
     def create(cls, world: ph.World, params, layout, memory=None, dense: bool = False) -> "SkillContext":

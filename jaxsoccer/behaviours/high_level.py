@@ -217,29 +217,52 @@ class TackleParts(NamedTuple):
     cmd: BodyCmd
 
 
+def _tackle_search(ctx, i, prob, tackle_prob):
+    """(direction, found) of :func:`tackle_v12` for the static slot ``i``, searched only in the
+    games where the tackle can be good enough (``prob >= tackle_prob``; elsewhere (0, False)).
+    Exact for every caller: below the threshold ``ok`` is False whatever the search finds, and
+    callers use the command only where ``ok``. The ball is that close in a few % of games."""
+    dt = ctx.world.pos.dtype
+    return sparse_cond(
+        prob >= tackle_prob,
+        lambda x: tackle_v12(x[0], i, x[1])[1:],
+        lambda x: (jnp.zeros((), dt), jnp.zeros((), bool)),
+        (ctx, prob),
+        chunk=8,
+        dense=ctx.dense,
+    )
+
+
+def plan_tackles(ctx, slots, tackle_prob=TACKLE_PROB_MOVE):
+    """``ctx`` with the tackle search of each static slot in ``slots`` done beforehand (through
+    ``sparse_cond``, one slot at a time, so that the games axis is the one compacted), for a
+    ``vmap`` over those slots: :func:`basic_tackle` with a traced slot reads it instead of
+    searching densely in every game. Valid for those slots and any threshold >= ``tackle_prob``."""
+    dt = ctx.world.pos.dtype
+    P = ctx.num_players
+    direction, found = jnp.zeros((P,), dt), jnp.zeros((P,), bool)
+    for s in slots:
+        d, f = _tackle_search(ctx, int(s), tackle_or_foul_prob(ctx, int(s))[0], tackle_prob)
+        direction, found = direction.at[int(s)].set(d), found.at[int(s)].set(f)
+    return ctx.replace(tackle_plan=(direction, found), tackle_plan_prob=float(tackle_prob))
+
+
 def basic_tackle(ctx, i, tackle_prob=TACKLE_PROB_MOVE) -> TackleParts:
     """agent2d's ``Bhv_BasicTackle`` (MOVE's first step, and the goalie's chase; spec 4.3): needed
     when an opponent can kick the ball, the ball is heading into the own goal, an opponent
     reaches the ball >= 3 cycles before us and our teammates, or self_min >= 5 with the ball
     within 10 m of the opponents' goal and the body facing it within 45 degrees; the direction
-    by :func:`tackle_v12`, sent as a foul where :func:`tackle_or_foul_prob` says so."""
+    by :func:`tackle_v12`, sent as a foul where :func:`tackle_or_foul_prob` says so. The search
+    runs only where the probability reaches ``tackle_prob`` for a static slot, is read from
+    ``ctx.tackle_plan`` (:func:`plan_tackles`) for a traced one, else runs densely."""
     fr, p, v, body = own_state(ctx, i)
     self_min, mate_min, opp_min = team_reach(ctx, i)
     prob, foul = tackle_or_foul_prob(ctx, i)
+    planned = ctx.tackle_plan is not None and isinstance(tackle_prob, float) and tackle_prob >= ctx.tackle_plan_prob
     if isinstance(i, (int, np.integer)):
-        # the direction search only where the tackle can be good enough (exact: below the
-        # threshold ``ok`` is False whatever the search finds, and every caller uses the command
-        # only where ``ok``); a static slot only, so that the games axis is the one compacted
-        # (under a vmap over slots it stays dense). The ball is that close in a few % of games.
-        dt = p.dtype
-        tdir, found = sparse_cond(
-            prob >= tackle_prob,
-            lambda x: tackle_v12(x[0], i, x[1])[1:],
-            lambda x: (jnp.zeros((), dt), jnp.zeros((), bool)),
-            (ctx, prob),
-            chunk=8,
-            dense=ctx.dense,
-        )
+        tdir, found = _tackle_search(ctx, int(i), prob, tackle_prob)
+    elif planned:
+        tdir, found = ctx.tackle_plan[0][i], ctx.tackle_plan[1][i]
     else:
         _, tdir, found = tackle_v12(ctx, i, prob)
     goal = jnp.asarray([GOAL_X, 0.0], p.dtype)

@@ -347,12 +347,15 @@ def random_defender(ctx, i, u):
 # ------------------------------------------------------------------------------------ entry point
 
 
-def _vmap_cmd(fn, slots):
-    """``fn`` of every slot, stacked; one slot is called with its static index (static team
-    views, and the games axis is the one a ``sparse_cond`` inside compacts)."""
+def _vmap_cmd(fn, ctx, slots):
+    """``fn(ctx, i)`` of every slot, stacked. One slot is called with its static index (static
+    team views, and the games axis is the one a ``sparse_cond`` inside compacts); several are
+    vmapped, with their tackle searches done beforehand slot by slot (``plan_tackles``: under the
+    vmap over slots they would run densely in every game)."""
     if len(slots) == 1:
-        return jax.tree.map(lambda a: a[None], fn(int(slots[0])))
-    return jax.vmap(fn)(jnp.asarray(np.array(slots, np.int32)))
+        return jax.tree.map(lambda a: a[None], fn(ctx, int(slots[0])))
+    planned = sk.plan_tackles(ctx, slots)
+    return jax.vmap(lambda i: fn(planned, i))(jnp.asarray(np.array(slots, np.int32)))
 
 
 def onball_slot(ctx):
@@ -415,7 +418,7 @@ def npc_commands(
     movers = [s for s in off_npc if off_st[s] != "passive"]
     recv_rows = []
     if movers:
-        c = _vmap_cmd(lambda i: sk.move(ctx, i), movers)
+        c = _vmap_cmd(sk.move, ctx, movers)
         kind, power, angle = put(movers, c, kind, power, angle)
     receivers = [s for s in movers if off_st[s] == "agent2d"]
     if receivers:
@@ -494,17 +497,17 @@ def npc_commands(
             else:
                 mp = params.defense_module_params
                 override = lambda i: lambda b1, b2: module(mp, defender_features(ctx.world, layout, i), b1, b2)
-            c, b1, b2 = _vmap_cmd(lambda i: agent2d_defender_module(ctx, i, override(i)), slots)
+            c, b1, b2 = _vmap_cmd(lambda c, i: agent2d_defender_module(c, i, override(i)), ctx, slots)
             kind, power, angle = put(slots, c, kind, power, angle)
             decided = decided.at[jnp.asarray(np.array(slots, np.int32))].set(jnp.stack([b1, b2], -1))
             continue
         if role == "goalie":
-            fn = lambda i: goalie(ctx, i)
+            fn = goalie
         elif st == "handcoded":
-            fn = lambda i: handcoded_defender(ctx, i)
+            fn = handcoded_defender
         else:
-            fn = lambda i: random_defender(ctx, i, u[i])
-        c = _vmap_cmd(fn, slots)
+            fn = lambda c, i: random_defender(c, i, u[i])
+        c = _vmap_cmd(fn, ctx, slots)
         kind, power, angle = put(slots, c, kind, power, angle)
     is_agent = jnp.asarray(np.array(layout.is_agent, bool))
     kind = jnp.where(is_agent, ph.NONE, kind)
