@@ -166,6 +166,29 @@ def agent2d_onball(ctx, i, side=1):
     return _agent2d_onball(ctx, i, side)[:2]
 
 
+def _for_slot_where(pred, fn, none, ctx, i, chunk=8):
+    """``fn(ctx, i)`` where ``pred``, ``none(ctx)`` elsewhere (``sparse_cond``; chunks of 8 inside the
+    on-ball planner's own chunks). A static slot stays static (the branch closes over it); a
+    traced one is passed in."""
+    if isinstance(i, (int, np.integer)):
+        return sparse_cond(pred, lambda c: fn(c, int(i)), none, ctx, chunk=chunk, dense=ctx.dense)
+    return sparse_cond(pred, lambda x: fn(*x), lambda x: none(x[0]), (ctx, i), chunk=chunk, dense=ctx.dense)
+
+
+def _shot_plan_in_range(ctx, i, side=1):
+    """``sk.shot_plan`` where the ball is within agent2d's shooting distance of the goal centre
+    (the only place the on-ball player uses it), a plan with nothing found elsewhere: the course
+    search runs only for those games."""
+    dt = ctx.world.pos.dtype
+    dist = safe_norm(ctx.frame(i).ball_pos - jnp.asarray([sk.GOAL_X, 0.0], dt))
+
+    def none(c):
+        z = jnp.zeros((), dt)
+        return sk.ShotPlan(found=jnp.zeros((), bool), target=jnp.zeros((2,), dt), speed=z, score=z - 1.0, one_kick=jnp.zeros((), bool), dist=z + jnp.inf)
+
+    return _for_slot_where(dist <= sk.NPC_SHOOT_DIST, lambda c, j: sk.shot_plan(c, j, side), none, ctx, i)
+
+
 def _agent2d_onball(ctx, i, side=1, gate=None):
     """(command, intent, shoots, said): :func:`agent2d_onball`, whether it takes a safe shot, and
     the pass message of a chain pass (receiver slot or -1, receive point x, y world; agent2d's
@@ -173,7 +196,7 @@ def _agent2d_onball(ctx, i, side=1, gate=None):
     shot-gate hook (``game.shot_gate``) with ``ctx.params.shot_gate_params``: the planned shot is
     taken only where it rates it >= 0.5."""
     fr = ctx.frame(i)
-    plan = sk.shot_plan(ctx, i, side)
+    plan = _shot_plan_in_range(ctx, i, side)
     shoot_now = plan.found & (plan.dist <= sk.NPC_SHOOT_DIST)
     if gate is not None and ctx.goalie_slot >= 0:
         g = ctx.goalie_slot
