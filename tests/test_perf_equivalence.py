@@ -263,3 +263,38 @@ def test_tackle_search_is_the_same_for_a_static_slot_a_planned_one_and_the_dense
         for a, b in zip(jax.tree.leaves(static.cmd), jax.tree.leaves(other.cmd)):
             np.testing.assert_array_equal(np.asarray(a)[static.ok], np.asarray(b)[static.ok])
     assert static.ok.any() and (~static.ok).any()
+
+
+def test_the_on_ball_shot_search_runs_only_within_shooting_distance_with_the_full_plan_there():
+    """agent2d's on-ball player searches shot courses only where the ball is within 30 m of the
+    goal centre (sparse_cond under vmap): there the plan is shot_plan's, leaf for leaf (floats to
+    the last bit or two: XLA compiles the gathered chunks apart and may round differently);
+    beyond it nothing is found (so the player never shoots from there, as before)."""
+    import jaxsoccer
+    from jaxsoccer.game import scripted
+
+    env, params = jaxsoccer.make("2v2")
+    _, st = env.reset(jax.random.PRNGKey(7), params)
+    lay = env.layout
+    i = [s for s in lay.offense_slots if not lay.is_agent[s]][0]
+    rng = np.random.default_rng(13)
+    G = 128
+    player = np.stack([rng.uniform(5.0, 50.0, G), rng.uniform(-25.0, 25.0, G)], 1)
+    ang = rng.uniform(-np.pi, np.pi, G)
+    ball = player + 0.6 * np.stack([np.cos(ang), np.sin(ang)], 1)
+    worlds = jax.vmap(lambda p, b: st.world.replace(pos=st.world.pos.at[i].set(p.astype(jnp.float32)), ball_pos=b.astype(jnp.float32)))(player, ball)
+
+    def plans(w):
+        ctx = skills.SkillContext.create(w, params, lay, st.npc_memory)
+        return scripted._shot_plan_in_range(ctx, i), skills.shot_plan(ctx, i)
+
+    gated, full = jax.device_get(jax.jit(jax.vmap(plans))(worlds))
+    near = np.asarray(full.dist) <= skills.NPC_SHOOT_DIST
+    assert near.any() and (~near).any() and np.asarray(full.found)[near].any()
+    for a, b in zip(jax.tree.leaves(gated), jax.tree.leaves(full)):
+        a, b = np.asarray(a)[near], np.asarray(b)[near]
+        if a.dtype.kind == "f":  # the same arithmetic compiled in another program: equal to the last bit or two
+            np.testing.assert_allclose(a, b, rtol=1e-6, atol=0)
+        else:
+            np.testing.assert_array_equal(a, b)
+    assert not np.asarray(gated.found)[~near].any()
