@@ -166,15 +166,6 @@ def agent2d_onball(ctx, i, side=1):
     return _agent2d_onball(ctx, i, side)[:2]
 
 
-def _for_slot_where(pred, fn, none, ctx, i, chunk=8):
-    """``fn(ctx, i)`` where ``pred``, ``none(ctx)`` elsewhere (``sparse_cond``; chunks of 8 inside the
-    on-ball planner's own chunks). A static slot stays static (the branch closes over it); a
-    traced one is passed in."""
-    if isinstance(i, (int, np.integer)):
-        return sparse_cond(pred, lambda c: fn(c, int(i)), none, ctx, chunk=chunk, dense=ctx.dense)
-    return sparse_cond(pred, lambda x: fn(*x), lambda x: none(x[0]), (ctx, i), chunk=chunk, dense=ctx.dense)
-
-
 def _shot_plan_in_range(ctx, i, side=1):
     """``sk.shot_plan`` where the ball is within agent2d's shooting distance of the goal centre
     (the only place the on-ball player uses it), a plan with nothing found elsewhere: the course
@@ -186,7 +177,12 @@ def _shot_plan_in_range(ctx, i, side=1):
         z = jnp.zeros((), dt)
         return sk.ShotPlan(found=jnp.zeros((), bool), target=jnp.zeros((2,), dt), speed=z, score=z - 1.0, one_kick=jnp.zeros((), bool), dist=z + jnp.inf)
 
-    return _for_slot_where(dist <= sk.NPC_SHOOT_DIST, lambda c, j: sk.shot_plan(c, j, side), none, ctx, i)
+    near = dist <= sk.NPC_SHOOT_DIST
+    # chunks of 8 inside the on-ball planner's own; a static slot stays static (the branch closes
+    # over it), a traced one is passed in
+    if isinstance(i, (int, np.integer)):
+        return sparse_cond(near, lambda c: sk.shot_plan(c, int(i), side), none, ctx, chunk=8, dense=ctx.dense)
+    return sparse_cond(near, lambda x: sk.shot_plan(x[0], x[1], side), lambda x: none(x[0]), (ctx, i), chunk=8, dense=ctx.dense)
 
 
 def _agent2d_onball(ctx, i, side=1, gate=None):
