@@ -31,7 +31,7 @@ algo:
   critic: {hidden: [512, 256, 128]}
   noise: {kind: gaussian, sigma: 0.1}
 train:
-  seeds: 2
+  seeds: 3
   num_envs: 32
   total_env_steps: 1000000
   chunk_env_steps: 100000

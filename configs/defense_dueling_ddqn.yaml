@@ -30,7 +30,7 @@ algo:
   network: {hidden: [512, 128], dueling_hidden: [128]}
   epsilon: {schedule: linear, start: 1.0, end: 0.01, steps: 300000}
 train:
-  seeds: 2
+  seeds: 3
   num_envs: 32
   total_env_steps: 1000000
   chunk_env_steps: 100000

@@ -23,7 +23,7 @@ algo:
   critic: {hidden: [256, 128]}
   noise: {kind: gaussian, sigma: 0.2}
 train:
-  seeds: 2
+  seeds: 3
   num_envs: 32
   total_env_steps: 2000000
   chunk_env_steps: 200000
