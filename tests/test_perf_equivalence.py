@@ -298,3 +298,51 @@ def test_the_on_ball_shot_search_runs_only_within_shooting_distance_with_the_ful
         else:
             np.testing.assert_array_equal(a, b)
     assert not np.asarray(gated.found)[~near].any()
+
+
+@pytest.mark.parametrize("top_k", [8, 1])
+def test_best_pass_finds_the_dense_argmax_of_the_safe_passes(top_k, monkeypatch):
+    """best_pass path-tests the highest-valued candidates first and all of them only where none
+    of those is safe: its (index, found) equal the dense pass set's argmax over the safe ones on
+    4v5 states with the ball at a scripted attacker's feet and the defenders scattered around it
+    (some passes blocked, some games without a safe pass). With one candidate tested first the
+    fallback to the whole set runs in many games and must give the same answer."""
+    import jaxsoccer
+    from jaxsoccer.behaviours import passing
+
+    monkeypatch.setattr(passing, "PASS_TOP_K", top_k)
+    env, params = jaxsoccer.make("4v5")
+    _, st = env.reset(jax.random.PRNGKey(8), params)
+    lay = env.layout
+    i = [s for s in lay.offense_slots if not lay.is_agent[s]][0]
+    rng = np.random.default_rng(14)
+    G = 160
+    P = lay.num_players
+    pos = np.stack([rng.uniform(0.0, 50.0, (G, P)), rng.uniform(-30.0, 30.0, (G, P))], -1)
+    # defenders close to the passer in half of the games: short lanes blocked
+    near = rng.uniform(size=G) < 0.5
+    for s in lay.defense_slots:
+        pos[near, s] = pos[near, i] + rng.normal(0.0, 4.0, (int(near.sum()), 2))
+    ang = rng.uniform(-np.pi, np.pi, G)
+    ball = pos[:, i] + 0.6 * np.stack([np.cos(ang), np.sin(ang)], 1)
+    vel = rng.normal(0.0, 0.3, (G, P, 2))
+    body = rng.uniform(-np.pi, np.pi, (G, P))
+    worlds = jax.vmap(
+        lambda p, v, th, b: st.world.replace(pos=p.astype(jnp.float32), vel=v.astype(jnp.float32), body=th.astype(jnp.float32), ball_pos=b.astype(jnp.float32))
+    )(pos, vel, body, ball)
+
+    def both(w):
+        ctx = skills.SkillContext.create(w, params, lay, st.npc_memory)
+        ps = skills.pass_candidates(ctx, i, 1)
+        pv = jnp.where(ps.valid, ps.value, -jnp.inf).reshape(-1)
+        k = jnp.argmax(pv)
+        _, kf, ff = skills.best_pass(ctx, i, 1)
+        tested = passing._pass_geometry(ctx, i, 1)[8]
+        return k, jnp.isfinite(pv[k]), kf, ff, jnp.sum(ps.valid), jnp.sum(tested)
+
+    k, found, kf, ff, n_safe, n_cheap = jax.device_get(jax.jit(jax.vmap(both))(worlds))
+    np.testing.assert_array_equal(found, ff)
+    np.testing.assert_array_equal(k, kf)
+    assert found.any() and (~found).any()
+    # games where the best candidate by value is not safe: the search had to go past the first
+    assert ((n_cheap > n_safe) & found).any()

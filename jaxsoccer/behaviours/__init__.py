@@ -207,6 +207,7 @@ from jaxsoccer.behaviours.passing import (  # noqa: F401
     PASS_END,
     PASS_OFFSETS,
     PassSet,
+    best_pass,
     forced_pass_point,
     pass_candidates,
     pass_to,

@@ -22,6 +22,7 @@ from jaxsoccer.behaviours.context import (
 )
 from jaxsoccer.behaviours.evaluation import field_eval, in_play_area, ray_reach
 from jaxsoccer.behaviours.kicking import smart_kick
+from jaxsoccer.sim.sparse import sparse_cond
 from jaxsoccer.sim.vecmath import safe_norm, safe_unit
 
 # ------------------------------------------------------------------------------------ passing
@@ -60,11 +61,10 @@ def _ball_steps(d, v0, decay):
     return jnp.where(frac < 1.0, jnp.ceil(jnp.log(jnp.maximum(1.0 - frac, 1e-9)) / jnp.log(decay)), jnp.inf)
 
 
-def pass_candidates(ctx, i, side=None) -> PassSet:
-    """Direct / lead / through pass candidates to every teammate (spec 4.3 PASS): receive speeds
-    1.5 / 1.0 / 0.8, first speed from HFO's formula, safe when the receiver can reach the point
-    by the ball's arrival (+1 cycle) and no opponent reaches the ball path before that (radius
-    kickable or catch + 0.2 m)."""
+def _pass_geometry(ctx, i, side):
+    """Everything of :func:`pass_candidates` but the opponents' path test: (receivers, their
+    validity, points (R, C, 2), distances, first speeds, speed ok, cycles to arrive, in the play
+    area, the receiver gets there, field evaluation, the frame, opponent slots / valid)."""
     fr = ctx.frame(i)
     pp = ctx.pp
     dt = fr.pos.dtype
@@ -84,26 +84,87 @@ def pass_candidates(ctx, i, side=None) -> PassSet:
     rr = ctx.kick_area[mi] - HFO_KICK_BUFFER
     # each receiver against its own points: receiver axis last, (C, R)
     r_ok = reach_ok(rk, jnp.swapaxes(pts, 0, 1), jnp.minimum(nb, 1e4).T, rr, 1.0).T  # (R, C)
-    # opponents along the path
-    u = safe_unit(pts - b)
-    n = jnp.arange(1, N_PATH + 1, dtype=dt)
-    travel = v0[..., None] * (1.0 - pp.ball_decay**n) / (1.0 - pp.ball_decay)  # (R, C, N)
-    travel = jnp.minimum(travel, d[..., None])
-    mask = n <= jnp.minimum(nb, N_PATH)[..., None]
-    ok_kin = kin_of(ctx, fr, oi)
     og = ctx.goalie[oi] & ov
-    RC = pts.shape[0] * pts.shape[1]
-    ((g_r, f_r),) = ray_reach(
-        ok_kin, ov, og, b, u.reshape(RC, 2), travel.reshape(RC, 1, -1), n, mask.reshape(RC, 1, -1), ctx.kick_area[oi], pp.catchable_area_l, 0.2
-    )
-    g_r, f_r = g_r.reshape(pts.shape[:2]), f_r.reshape(pts.shape[:2])
-    valid = mv[:, None] & sp_ok & in_area & r_ok & ~g_r & ~f_r & (nb <= N_PATH)
     value, _ = field_eval(pts.reshape(-1, 2), fr.pos[oi], ov, og, jnp.zeros((pts.shape[0] * pts.shape[1],), bool))
     value = value.reshape(pts.shape[:2])
+    cheap = mv[:, None] & sp_ok & in_area & r_ok & (nb <= N_PATH)
+    return mi, mv, pts, d, v0, sp_ok, nb, in_area, cheap, value, fr, oi, ov
+
+
+def _paths_reached(ctx, fr, oi, ov, pts, d, v0, nb):
+    """Whether an opponent reaches the ball on its way to each point ``pts`` (J, 2) kicked at
+    ``v0`` (J,), arriving after ``nb`` cycles (radius kickable or catch + 0.2 m): (J,) bool."""
+    pp = ctx.pp
+    dt = fr.pos.dtype
+    b = fr.ball_pos
+    u = safe_unit(pts - b)
+    n = jnp.arange(1, N_PATH + 1, dtype=dt)
+    travel = v0[..., None] * (1.0 - pp.ball_decay**n) / (1.0 - pp.ball_decay)  # (J, N)
+    travel = jnp.minimum(travel, d[..., None])
+    mask = n <= jnp.minimum(nb, N_PATH)[..., None]
+    og = ctx.goalie[oi] & ov
+    ((g_r, f_r),) = ray_reach(kin_of(ctx, fr, oi), ov, og, b, u, travel[:, None, :], n, mask[:, None, :], ctx.kick_area[oi], pp.catchable_area_l, 0.2)
+    return g_r[:, 0] | f_r[:, 0]
+
+
+def _pass_set(mi, mv, pts, v0, sp_ok, in_area, value, fr, oi, ov, valid):
     od = safe_norm(pts[:, 0, None, :] - fr.pos[oi][None, :, :])  # (R, O)
     free4 = jnp.all(~ov[None, :] | (od > 4.0), -1)
-    forward_free = mv & sp_ok[:, 0] & free4 & (pts[:, 0, 0] > b[0]) & in_area[:, 0]
+    forward_free = mv & sp_ok[:, 0] & free4 & (pts[:, 0, 0] > fr.ball_pos[0]) & in_area[:, 0]
     return PassSet(receiver=mi, point=pts, speed=v0, valid=valid, value=value, forward_free=forward_free, direct_ok=mv & sp_ok[:, 0])
+
+
+def pass_candidates(ctx, i, side=None) -> PassSet:
+    """Direct / lead / through pass candidates to every teammate (spec 4.3 PASS): receive speeds
+    1.5 / 1.0 / 0.8, first speed from HFO's formula, safe when the receiver can reach the point
+    by the ball's arrival (+1 cycle) and no opponent reaches the ball path before that (radius
+    kickable or catch + 0.2 m)."""
+    mi, mv, pts, d, v0, sp_ok, nb, in_area, cheap, value, fr, oi, ov = _pass_geometry(ctx, i, side)
+    RC = pts.shape[0] * pts.shape[1]
+    reached = _paths_reached(ctx, fr, oi, ov, pts.reshape(RC, 2), d.reshape(RC), v0.reshape(RC), nb.reshape(RC)).reshape(pts.shape[:2])
+    return _pass_set(mi, mv, pts, v0, sp_ok, in_area, value, fr, oi, ov, cheap & ~reached)
+
+
+PASS_TOP_K = 8  # candidates path-tested first by :func:`best_pass`
+
+
+def best_pass(ctx, i, side=None):
+    """The best safe pass among :func:`pass_candidates`: (the pass set, its flat index into
+    (R, C), found). The same answer as ``argmax(where(valid, value, -inf))`` over the dense set
+    (index 0 when none is safe), found cheaper: the opponents' path test runs on the
+    ``PASS_TOP_K`` highest-valued candidates that pass the other tests, in value order (ties by
+    index), and on all of them only where none of those is safe and more remain (``sparse_cond``,
+    the dense form under ``ctx.dense``). The returned set's ``valid`` is None: it is not computed
+    for every candidate."""
+    mi, mv, pts, d, v0, sp_ok, nb, in_area, cheap, value, fr, oi, ov = _pass_geometry(ctx, i, side)
+    RC = pts.shape[0] * pts.shape[1]
+    pf, df, vf, nf, cf, ef = pts.reshape(RC, 2), d.reshape(RC), v0.reshape(RC), nb.reshape(RC), cheap.reshape(RC), value.reshape(RC)
+    K = min(PASS_TOP_K, RC)
+    top = jax.lax.top_k(jnp.where(cf, ef, -jnp.inf), K)[1]  # ties: the lower index first
+    ok = cf[top] & ~_paths_reached(ctx, fr, oi, ov, pf[top], df[top], vf[top], nf[top])
+    hit = jnp.argmax(ok)
+
+    # the branches get everything batched through their argument (sparse_cond's contract)
+    def all_paths(x):
+        c, j, pf, df, vf, nf, cf, ef = x[:8]
+        _, _, oj, oq = team_sets(c, j, side)
+        valid = cf & ~_paths_reached(c, c.frame(j), oj, oq, pf, df, vf, nf)
+        k = jnp.argmax(jnp.where(valid, ef, -jnp.inf))
+        return k.astype(jnp.int32), valid[k]
+
+    def from_top(x):
+        top, ok, hit = x[8:]
+        return jnp.where(ok[hit], top[hit], 0).astype(jnp.int32), ok[hit]
+
+    need_all = ~ok[hit] & (jnp.sum(cf) > K)
+    x = (ctx, jnp.asarray(i, jnp.int32), pf, df, vf, nf, cf, ef, top, ok, hit)
+    if isinstance(i, (int, np.integer)):  # a static slot stays static inside the branch
+        x = (ctx, None) + x[2:]
+        all_paths_i = lambda x: all_paths((x[0], int(i)) + x[2:])
+    else:
+        all_paths_i = all_paths
+    kp, found = sparse_cond(need_all, all_paths_i, from_top, x, chunk=8, dense=ctx.dense)
+    return _pass_set(mi, mv, pts, v0, sp_ok, in_area, value, fr, oi, ov, None), kp, found
 
 
 def forced_pass_point(ctx, i, mate):
