@@ -265,18 +265,24 @@ def test_tackle_search_is_the_same_for_a_static_slot_a_planned_one_and_the_dense
     assert static.ok.any() and (~static.ok).any()
 
 
+def _scripted_attacker(scenario, seed):
+    """(params, a reset state, the layout, the first scripted attacker's slot) of a scenario."""
+    import jaxsoccer
+
+    env, params = jaxsoccer.make(scenario)
+    _, st = env.reset(jax.random.PRNGKey(seed), params)
+    lay = env.layout
+    return params, st, lay, [s for s in lay.offense_slots if not lay.is_agent[s]][0]
+
+
 def test_the_on_ball_shot_search_runs_only_within_shooting_distance_with_the_full_plan_there():
     """agent2d's on-ball player searches shot courses only where the ball is within 30 m of the
     goal centre (sparse_cond under vmap): there the plan is shot_plan's, leaf for leaf (floats to
     the last bit or two: XLA compiles the gathered chunks apart and may round differently);
     beyond it nothing is found (so the player never shoots from there, as before)."""
-    import jaxsoccer
     from jaxsoccer.game import scripted
 
-    env, params = jaxsoccer.make("2v2")
-    _, st = env.reset(jax.random.PRNGKey(7), params)
-    lay = env.layout
-    i = [s for s in lay.offense_slots if not lay.is_agent[s]][0]
+    params, st, lay, i = _scripted_attacker("2v2", 7)
     rng = np.random.default_rng(13)
     G = 128
     player = np.stack([rng.uniform(5.0, 50.0, G), rng.uniform(-25.0, 25.0, G)], 1)
@@ -307,14 +313,10 @@ def test_best_pass_finds_the_dense_argmax_of_the_safe_passes(top_k, monkeypatch)
     4v5 states with the ball at a scripted attacker's feet and the defenders scattered around it
     (some passes blocked, some games without a safe pass). With one candidate tested first the
     fallback to the whole set runs in many games and must give the same answer."""
-    import jaxsoccer
     from jaxsoccer.behaviours import passing
 
     monkeypatch.setattr(passing, "PASS_TOP_K", top_k)
-    env, params = jaxsoccer.make("4v5")
-    _, st = env.reset(jax.random.PRNGKey(8), params)
-    lay = env.layout
-    i = [s for s in lay.offense_slots if not lay.is_agent[s]][0]
+    params, st, lay, i = _scripted_attacker("4v5", 8)
     rng = np.random.default_rng(14)
     G = 160
     P = lay.num_players
