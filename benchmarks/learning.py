@@ -243,8 +243,9 @@ def table(rows):
         if r.get("eval_epsilon"):
             met += f" (epsilon-greedy {r['eval_epsilon']:g})"
         ax = r.get("across_seeds") or {}
-        if ax.get("ci95"):
-            met += f"; across {ax['seeds']} seeds {100 * ax['mean']:.1f} % ({100 * ax['ci95'][0]:.1f}-{100 * ax['ci95'][1]:.1f})"
+        if ax.get("ci95"):  # the t interval, shown clipped to 0-100 %
+            lo, hi = max(0.0, ax["ci95"][0]), min(1.0, ax["ci95"][1])
+            met += f"; across {ax['seeds']} seeds {100 * ax['mean']:.1f} % ({100 * lo:.1f}-{100 * hi:.1f})"
         for o in r.get("other_evals") or []:
             oci = o["ci95"] or [float("nan"), float("nan")]
             tag = f"epsilon-greedy {o['eval_epsilon']:g}" if o.get("eval_epsilon") else "greedy"
@@ -285,11 +286,12 @@ def plot(rows, path):
             x = [c["env_steps"] for c in curve]
             for s_i in range(len(curve[0]["per_seed"])):
                 ax.plot(x, [c["per_seed"][s_i] if s_i < len(c["per_seed"]) else float("nan") for c in curve], lw=0.6, alpha=0.5, color="C0")
-            ax.plot(x, [c["rate"] for c in curve], lw=1.6, color="C0", label="training (exploring)")
+            ax.plot(x, [c["rate"] for c in curve], lw=1.6, color="C0", marker="." if len(x) < 3 else None, label="training (exploring)")
         else:
             ax.text(0.5, 0.5, "curve not recorded\n(row from an earlier run)", ha="center", va="center", transform=ax.transAxes, fontsize=8)
         end = r.get("env_steps_per_seed") or 0
         ax.plot([end], [r["value"]], "o", color="C3", label="greedy evaluation")
+        ax.set_xlim(0, 1.05 * max([end] + [c["env_steps"] for c in curve]) or 1.0)
         paper = CONFIGS.get(r["config"], (None,) * 5)[4]
         if paper is not None:
             ax.axhline(paper, color="C2", ls="--", lw=1, label="paper")
