@@ -158,12 +158,7 @@ def best_pass(ctx, i, side=None):
 
     need_all = ~ok[hit] & (jnp.sum(cf) > K)
     x = (ctx, jnp.asarray(i, jnp.int32), pf, df, vf, nf, cf, ef, top, ok, hit)
-    if isinstance(i, (int, np.integer)):  # a static slot stays static inside the branch
-        x = (ctx, None) + x[2:]
-        all_paths_i = lambda x: all_paths((x[0], int(i)) + x[2:])
-    else:
-        all_paths_i = all_paths
-    kp, found = sparse_cond(need_all, all_paths_i, from_top, x, chunk=8, dense=ctx.dense)
+    kp, found = sparse_cond(need_all, all_paths, from_top, x, chunk=8, dense=ctx.dense)
     return _pass_set(mi, mv, pts, v0, sp_ok, in_area, value, fr, oi, ov, None), kp, found
 
 
